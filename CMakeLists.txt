@@ -1,0 +1,68 @@
+cmake_minimum_required(VERSION 3.20)
+project(quadlab VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(QUADLAB_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(QUADLAB_TSAN "Build with ThreadSanitizer" OFF)
+option(QUADLAB_BENCH "Build the Google Benchmark benchmarks" ON)
+option(QUADLAB_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+
+add_compile_options(-Wall -Wextra)
+if(QUADLAB_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(QUADLAB_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(httplib CONFIG QUIET)
+if(NOT TARGET httplib::httplib)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+  add_library(httplib::httplib ALIAS PkgConfig::HTTPLIB)
+endif()
+
+# --- simulation core: no I/O, no threads, no clocks -------------------------
+file(GLOB QUADLAB_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+add_library(quadlab_core STATIC ${QUADLAB_CORE_SOURCES})
+target_include_directories(quadlab_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(quadlab_core PUBLIC Eigen3::Eigen)
+
+# --- server, JSON codec, CLI -------------------------------------------------
+file(GLOB QUADLAB_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.cpp)
+list(REMOVE_ITEM QUADLAB_SERVER_SOURCES ${CMAKE_SOURCE_DIR}/server/main.cpp)
+add_library(quadlab_server STATIC ${QUADLAB_SERVER_SOURCES})
+target_include_directories(quadlab_server PUBLIC ${CMAKE_SOURCE_DIR}/server)
+target_compile_definitions(quadlab_server PUBLIC QUADLAB_VERSION="${PROJECT_VERSION}"
+                                                 QUADLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(quadlab_server PUBLIC quadlab_core nlohmann_json::nlohmann_json
+                                            httplib::httplib Threads::Threads)
+
+add_executable(quadlab server/main.cpp)
+target_link_libraries(quadlab PRIVATE quadlab_server)
+set_target_properties(quadlab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# --- tests -------------------------------------------------------------------
+enable_testing()
+add_subdirectory(tests)
+
+if(QUADLAB_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  else()
+    message(STATUS "Google Benchmark not found: benchmarks skipped")
+  endif()
+endif()

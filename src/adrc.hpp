@@ -1,0 +1,52 @@
+// Active disturbance rejection control building blocks (Han 2009), paper §3.1.
+#pragma once
+
+namespace quadlab {
+
+/// Eq. 7: fal(e, alpha, delta) = e / delta^(1-alpha) for |e| <= delta, |e|^alpha sign(e)
+/// beyond. Continuous at |e| = delta. delta <= 0 degenerates to |e|^alpha sign(e) (guarded: no
+/// division by zero).
+double Fal(double e, double alpha, double delta);
+
+/// Han's time-optimal synthesis function fhan(x1, x2, r, h0), branch-free discrete form (Han
+/// 2009, Eq. 19). Drives x1 -> 0 with acceleration bounded by r, without overshoot.
+double Fhan(double x1, double x2, double r, double h0);
+
+/// Discrete tracking differentiator: v1 tracks v, v2 approximates dv/dt (replaces the
+/// continuous sign() form of Eq. 5, which chatters).
+struct TrackingDifferentiator {
+  double v1{0}, v2{0};
+  void Reset(double v) { v1 = v; v2 = 0; }
+  /// One step of length h. `error` is v1 - v (passed in so the yaw loop can wrap it).
+  void StepError(double error, double r, double h0, double h);
+  void Step(double v, double r, double h0, double h) { StepError(v1 - v, r, h0, h); }
+};
+
+struct EsoGains {
+  double beta1{30}, beta2{300}, beta3{1000};
+  double alpha1{0.5}, alpha2{0.25}, delta{0.01};
+  double b0{2};
+};
+
+/// Eq. 6: third-order nonlinear extended state observer for y'' = f + b0 u. z3 estimates the
+/// total disturbance f. Explicit Euler with step h, as in Han's discrete ADRC.
+struct ExtendedStateObserver {
+  double z1{0}, z2{0}, z3{0};
+  void Reset(double y) { z1 = y; z2 = 0; z3 = 0; }
+  /// `error` is z1 - y (the yaw loop passes the wrapped difference); u is the input applied
+  /// during the step.
+  void StepError(double error, double u, const EsoGains& g, double h);
+  void Step(double y, double u, const EsoGains& g, double h) { StepError(z1 - y, u, g, h); }
+};
+
+/// Eq. 8: nonlinear state error feedback u0 = k1 fal(e1, a3, d) + k2 fal(e2, a4, d).
+double Nlsef(double e1, double e2, double k1, double k2, double alpha3, double alpha4, double delta);
+
+/// Linear ESO of Gao 2003 (bandwidth parameterisation): beta = (3 wo, 3 wo^2, wo^3).
+struct LinearEso {
+  double z1{0}, z2{0}, z3{0};
+  void Reset(double y) { z1 = y; z2 = 0; z3 = 0; }
+  void StepError(double error, double u, double wo, double b0, double h);
+};
+
+}  // namespace quadlab

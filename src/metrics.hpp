@@ -1,0 +1,47 @@
+// Performance metrics (DESIGN.md §5), accumulated sample by sample so that the batch runner,
+// the CLI and the live dashboard share one implementation.
+#pragma once
+
+#include <limits>
+
+namespace quadlab {
+
+/// NaN means "not applicable" or "not reached yet" (null on the wire).
+struct AxisMetrics {
+  double rise_time, settling_time, overshoot, steady_state_error;  // s, s, %, SI
+  double iae, ise, itae, effort, tv;                               // error and input integrals
+  double peak_deviation, recovery_time;                            // after the last disturbance
+};
+
+/// Step-response and error metrics of one axis since the last reference change.
+///  rise_time: 10 % -> 90 % of the step; settling_time: from the segment start to the last exit
+///  from the band (fraction of the step); overshoot: % of the step beyond the target;
+///  steady_state_error: ref - y at the latest sample; iae/ise/itae: integrals of |e|, e^2,
+///  (t - t0)|e|; effort: integral of u^2; tv: sum |u_k - u_{k-1}|; peak_deviation: max |e| after
+///  the last disturbance onset; recovery_time: from that onset to the last exit from the
+///  recovery band (0 if never left). Step metrics are NaN when the step is below 1e-9.
+class AxisMetricsAccumulator {
+ public:
+  /// Starts a new segment at t0 from value y0 towards the set-point `target`.
+  void Start(double t0, double y0, double target, double band, double recovery_tol);
+  /// Adds one sample at time t: measured y, error e = ref - y (wrapped for yaw), input u, and
+  /// integration weight h (s). Pass u = NaN for an axis without its own input.
+  void Add(double t, double y, double e, double u, double h);
+  /// Marks a disturbance onset at t: peak deviation and recovery are measured from here on.
+  void OnDisturbance(double t);
+  AxisMetrics Result() const;
+  double target() const { return target_; }
+
+ private:
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  double t0_{0}, y0_{0}, target_{0}, band_{0.02}, recovery_tol_{0.0175};
+  double t_last_{kNaN}, e_last_{kNaN};
+  double t10_{kNaN}, t90_{kNaN};
+  double max_beyond_{0};      // max of (y - target) * sign(step)
+  double t_out_band_{kNaN};   // last time |e| > band |step|
+  double iae_{0}, ise_{0}, itae_{0}, effort_{0}, tv_{0};
+  double u_last_{kNaN};
+  double t_dist_{kNaN}, peak_{0}, t_out_recovery_{kNaN};
+};
+
+}  // namespace quadlab
