@@ -5,14 +5,13 @@
 
 #include <array>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <variant>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "controllers.hpp"
 #include "disturbances.hpp"
@@ -46,7 +45,7 @@ Json ErrorToJson(const ApiError& e);
 template <class T>
 class Result {
  public:
-  Result(T v) : v_(std::in_place_index<0>, std::move(v)) {}  // NOLINT(implicit)
+  Result(T v) : v_(std::in_place_index<0>, std::move(v)) {}         // NOLINT(implicit)
   Result(ApiError e) : v_(std::in_place_index<1>, std::move(e)) {}  // NOLINT(implicit)
   bool ok() const { return v_.index() == 0; }
   explicit operator bool() const { return ok(); }
@@ -74,11 +73,11 @@ Json Num(double v);
 /// What a batch (or history) document says about the run besides the series.
 struct BatchMeta {
   std::string scenario;
-  double duration{0};       // requested duration (s)
-  double dt{0.001};         // physics step (s)
+  double duration{0};  // requested duration (s)
+  double dt{0.001};    // physics step (s)
   double sample_period{0.01};
   std::uint64_t seed{1};
-  std::string divergence;   // empty if the run did not diverge
+  std::string divergence;  // empty if the run did not diverge
 };
 /// The meta of a run of `sim` for `duration` seconds (divergence read from sim).
 BatchMeta MetaOf(const Simulation& sim, double duration);
@@ -114,7 +113,7 @@ struct FrameMeta {
   SessionStatus status{SessionStatus::kRunning};
   std::string reason;  // divergence reason (empty: null)
   double time_scale{1};
-  double rtf{0};       // measured real-time factor
+  double rtf{0};  // measured real-time factor
   bool realtime{true};
 };
 
@@ -142,13 +141,13 @@ Json ReferenceToJson(const Reference& r);
 
 /// Limits the decoders enforce (the server may configure them).
 struct DecodeLimits {
-  double max_batch_duration{600};     // s
+  double max_batch_duration{600};        // s
   std::size_t max_batch_samples{60001};  // per vehicle: duration / sample_period + 1
   std::size_t max_controllers{8};
-  std::size_t max_disturbances{64};   // per request
-  std::size_t max_params{1024};       // keys per patch
-  double max_reference{1000};         // |x|, |y|, |z| (m); |yaw| <= 100 rad
-  std::int64_t max_steps{100000};     // control "step"
+  std::size_t max_disturbances{64};  // per request
+  std::size_t max_params{1024};      // keys per patch
+  double max_reference{1000};        // |x|, |y|, |z| (m); |yaw| <= 100 rad
+  std::int64_t max_steps{100000};    // control "step"
   double min_time_scale{0.1}, max_time_scale{10};
 };
 
@@ -169,7 +168,17 @@ ApiError ParamErrorsToApiError(const std::vector<ParamError>& errors);
 
 /// A disturbance spec. `now`: the start when none is given (live session time; 0 for batches).
 Result<DisturbanceSpec> DecodeDisturbance(std::string_view body, double now);
-Result<DisturbanceSpec> DecodeDisturbanceJson(const Json& j, double now, std::string_view path = "");
+Result<DisturbanceSpec> DecodeDisturbanceJson(const Json& j, double now,
+                                              std::string_view path = "");
+
+/// POST .../reference: any subset of {x, y, z, yaw}.
+struct ReferencePatch {
+  std::optional<double> x, y, z, yaw;
+};
+Result<ReferencePatch> DecodeReference(std::string_view body, const DecodeLimits& lim = {});
+Result<ReferencePatch> DecodeReferenceJson(const Json& j, const DecodeLimits& lim = {});
+/// The set-point `base` with the fields of `patch` replaced.
+Reference ApplyReferencePatch(Reference base, const ReferencePatch& patch);
 
 /// POST /api/sessions.
 struct SessionSpec {
@@ -189,15 +198,9 @@ struct SimulateSpec {
   double duration{0};  // 0: the scenario's suggested duration
   ParamPatchRequest params;
   std::vector<DisturbanceSpec> disturbances;  // added to the scenario's
-  std::optional<Reference> reference;         // set-point override {x,y,z,yaw}
+  std::optional<ReferencePatch> reference;    // set-point override {x,y,z,yaw}
 };
 Result<SimulateSpec> DecodeSimulateSpec(std::string_view body, const DecodeLimits& lim = {});
-
-/// POST .../reference: any subset of {x, y, z, yaw}.
-struct ReferencePatch {
-  std::optional<double> x, y, z, yaw;
-};
-Result<ReferencePatch> DecodeReference(std::string_view body, const DecodeLimits& lim = {});
 
 /// POST .../control.
 struct ControlRequest {
