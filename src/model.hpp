@@ -61,6 +61,10 @@ State Derivative(const PlantParams& pp, const State& s, const Input& u, const Di
 State Rk4Step(const PlantParams& pp, const State& s, const Input& u, const Disturbance& d,
               double h);
 
+/// The same step when the first stage k1 = Derivative(pp, s, u, d) is already known.
+State Rk4Step(const PlantParams& pp, const State& s, const State& k1, const Input& u,
+              const Disturbance& d, double h);
+
 /// Applies rotor thrust limits through the X-frame allocation when pp.rotor_limits is set:
 /// the commanded U is turned into four rotor forces, each clamped to [0, f_max], and back.
 Input ApplyActuatorLimits(const PlantParams& pp, const Input& u);

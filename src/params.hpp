@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -17,13 +18,14 @@ namespace quadlab {
 struct PidGains {
   double kp{0}, ki{0}, kd{0};
   double i_limit{0};  // anti-windup clamp on the integral's contribution (same unit as output)
+  double i_zone{std::numeric_limits<double>::infinity()};  // integrate only while |e| < i_zone
 };
 
 /// Outer position loop, paper Eq. 11-13 (gains not given in the paper: docs/model.md).
 struct OuterLoopParams {
-  PidGains x{0.8, 0.02, 1.6, 1.0};
-  PidGains y{0.8, 0.02, 1.6, 1.0};
-  PidGains z{2.0, 0.2, 3.0, 2.0};
+  PidGains x{0.8, 0.05, 1.6, 0.5, 0.5};
+  PidGains y{0.8, 0.05, 1.6, 0.5, 0.5};
+  PidGains z{2.0, 0.3, 3.0, 1.0, 0.5};
   double tilt_max{0.5236};  // clamp on desired roll and pitch (rad), 30 deg
   double u1_max{30.0};      // clamp on U1 (m/s^2)
 };
@@ -34,7 +36,7 @@ struct AdrcAxisParams {
   double h0{0.01};   // TD filter factor (s), h0 >= h
   EsoGains eso{};    // beta1..3, alpha1, alpha2, delta, b0
   double k1{6}, k2{8};
-  double alpha3{0.75}, alpha4{1.25};
+  double alpha3{0.75}, alpha4{1.0};
 };
 
 /// Sliding-mode controller, paper Eq. 16 (after Xu & Ozguner 2006).
@@ -43,7 +45,7 @@ struct SmcParams {
   double alpha4{1}, eps4{2}, k4{5};      // yaw surface
   double c1{40}, c2{60}, c3{25};         // under-actuated x-theta / y-phi surface
   double M{10};                          // switching gain (rad/s^2 scale)
-  double lambda{1};                      // proportional reaching gain (not given in the paper)
+  double lambda{0.5};                    // proportional reaching gain (not given in the paper)
   double boundary{0};                    // boundary layer width; 0 = sgn (the paper)
 };
 
