@@ -1,0 +1,183 @@
+// QuadLab dashboard: wires the API client, the live stream and the panels together.
+import { Api, Stream } from './api.js';
+import { Scene3D } from './scene3d.js';
+import { Plots } from './plots.js';
+import { ParamsPanel } from './params_panel.js';
+import { DisturbancePanel } from './disturbance_panel.js';
+import { FlightPanel } from './flight_panel.js';
+import { MetricsTable } from './metrics_table.js';
+import { fmt } from './units.js';
+
+const $ = (id) => document.getElementById(id);
+const session = new URLSearchParams(location.search).get('session') || 'default';
+const api = new Api(session);
+
+// --- feedback -------------------------------------------------------------------------------
+let toastTimer = null;
+function toast(msg, kind = 'error') {
+  const t = $('toast');
+  t.textContent = msg;
+  t.className = `toast ${kind === 'info' ? 'info' : ''}`;
+  t.hidden = false;
+  clearTimeout(toastTimer);
+  toastTimer = setTimeout(() => { t.hidden = true; }, 5000);
+}
+
+// --- panels ---------------------------------------------------------------------------------
+const scene = new Scene3D($('scene'), $('legend3d'), $('hud3d'));
+const plots = new Plots($('plot-grid'));
+const params = new ParamsPanel($('pane-gains'), api, toast);
+const disturbances = new DisturbancePanel($('pane-dist'), api, toast);
+const flight = new FlightPanel($('pane-flight'), api, toast, () => { plots.clear(); scene.clearTrails(); });
+const metrics = new MetricsTable($('metrics'));
+
+// Tabs (WAI-ARIA tabs pattern: arrow keys move between tabs).
+const tabs = [...document.querySelectorAll('[role="tab"]')];
+function selectTab(tab, focus = false) {
+  for (const t of tabs) {
+    const on = t === tab;
+    t.setAttribute('aria-selected', String(on));
+    t.tabIndex = on ? 0 : -1;
+    $(t.getAttribute('aria-controls')).hidden = !on;
+  }
+  if (focus) tab.focus();
+}
+tabs.forEach((t, i) => {
+  t.addEventListener('click', () => selectTab(t));
+  t.addEventListener('keydown', (ev) => {
+    const d = { ArrowRight: 1, ArrowLeft: -1 }[ev.key];
+    if (d) { ev.preventDefault(); selectTab(tabs[(i + d + tabs.length) % tabs.length], true); }
+  });
+});
+
+// --- run controls ---------------------------------------------------------------------------
+let status = 'running';
+async function control(body, what) {
+  try { return await api.control(body); } catch (e) { toast(`${what} failed: ${e.message}`); return null; }
+}
+const pauseBtn = $('btn-pause');
+pauseBtn.addEventListener('click', () => control({ action: status === 'paused' ? 'resume' : 'pause' }, 'Pause/resume'));
+$('btn-step').addEventListener('click', () => control({ action: 'step', steps: 10 }, 'Step'));
+$('btn-reset').addEventListener('click', async () => {
+  if (await control({ action: 'reset' }, 'Reset')) { plots.clear(); scene.clearTrails(); }
+});
+$('sel-timescale').addEventListener('change', (ev) => control({ action: 'time_scale', time_scale: Number(ev.target.value) }, 'Time scale'));
+$('sel-window').addEventListener('change', (ev) => plots.setWindow(Number(ev.target.value)));
+$('sel-axis').addEventListener('change', (ev) => plots.setAxis(ev.target.value));
+$('sel-vehicle').addEventListener('change', (ev) => plots.setAdrcVehicle(Number(ev.target.value)));
+$('chk-follow').addEventListener('change', (ev) => { scene.follow = ev.target.checked; });
+$('chk-trail').addEventListener('change', (ev) => { scene.showTrail = ev.target.checked; });
+$('btn-view-reset').addEventListener('click', () => { $('chk-follow').checked = false; scene.follow = false; scene.homeView(); });
+$('dl-csv').href = api.historyUrl('csv');
+$('dl-json').href = api.historyUrl('json');
+
+document.addEventListener('keydown', (ev) => {
+  const t = ev.target;
+  if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
+  if (t instanceof HTMLInputElement || t instanceof HTMLSelectElement || t instanceof HTMLTextAreaElement || t instanceof HTMLButtonElement) return;
+  if (ev.key === ' ') { ev.preventDefault(); pauseBtn.click(); }
+  else if (ev.key === '.') $('btn-step').click();
+  else if (ev.key === 'r') $('btn-reset').click();
+});
+
+// --- stream ---------------------------------------------------------------------------------
+let lastFrame = null;
+let frames = 0;
+let lastUiUpdate = 0;
+let vehicleSig = '';
+
+function setConn(state, detail) {
+  const c = $('conn');
+  c.dataset.state = state;
+  $('conn-text').textContent = { connecting: 'connecting…', live: 'live', reconnecting: 'reconnecting…', offline: 'offline' }[state]
+    + (detail && state !== 'live' ? ` (${detail})` : '');
+}
+
+function onFrame(f) {
+  if (!f || !Array.isArray(f.vehicles)) return;
+  frames++;
+  lastFrame = f;
+  plots.ingest(f);
+  scene.ingest(f);
+  const sig = f.vehicles.map((v) => v.controller).join(',');
+  if (sig !== vehicleSig) {
+    vehicleSig = sig;
+    const sel = $('sel-vehicle');
+    sel.replaceChildren(...f.vehicles.map((v, i) => new Option(v.controller, String(i))));
+    const adrc = Math.max(0, f.vehicles.findIndex((v) => v.controller === 'pid-adrc'));
+    sel.value = String(adrc);
+    plots.setAdrcVehicle(adrc);
+  }
+  const now = performance.now();
+  if (now - lastUiUpdate > 150) {  // text readouts at ~7 Hz are plenty
+    lastUiUpdate = now;
+    updateReadouts(f);
+  }
+}
+
+function updateReadouts(f) {
+  $('ro-time').textContent = `${f.t.toFixed(2)} s`;
+  $('ro-rtf').textContent = fmt(f.rtf, 3);
+  $('ro-scenario').textContent = f.scenario || '–';
+  const st = $('ro-status');
+  st.textContent = f.status + (f.reason ? `: ${f.reason}` : '');
+  st.dataset.status = f.status;
+  if (f.status !== status) {
+    status = f.status;
+    pauseBtn.textContent = status === 'paused' ? 'Resume' : 'Pause';
+  }
+  pauseBtn.setAttribute('aria-pressed', String(status === 'paused'));
+  const ts = $('sel-timescale');
+  if (document.activeElement !== ts && f.time_scale && Number(ts.value) !== f.time_scale) {
+    if (![...ts.options].some((o) => Number(o.value) === f.time_scale)) ts.add(new Option(String(f.time_scale), String(f.time_scale)));
+    ts.value = String(f.time_scale);
+  }
+  disturbances.update(f.disturbances);
+  metrics.update(f);
+  flight.sync(f);
+}
+
+async function loadStatic() {
+  try {
+    const [scen, ctrls] = await Promise.all([api.scenarios(), api.controllers()]);
+    flight.setScenarios(scen, lastFrame?.scenario);
+    flight.setControllers(ctrls, lastFrame ? lastFrame.vehicles.map((v) => v.controller) : ['pid-adrc']);
+  } catch (e) {
+    toast(`Could not read scenarios/controllers: ${e.message}`);
+  }
+}
+
+let paramsLoaded = false;
+const stream = new Stream(api.eventsUrl(), {
+  onState: setConn,
+  onFrame,
+  onParams: (d) => params.onEvent(d),
+  onStatus: (d) => { if (d && d.status && lastFrame) updateReadouts({ ...lastFrame, ...d }); },
+  onOpen: async (again) => {
+    // On every (re)connect re-read what may have changed while we were away.
+    if (!paramsLoaded) {
+      try { params.load(await api.params()); paramsLoaded = true; } catch (e) { toast(`Could not read parameters: ${e.message}`); }
+    } else {
+      params.refresh();
+    }
+    loadStatic();
+    if (again) toast('Reconnected to the server', 'info');
+  },
+});
+stream.start();
+
+// --- animation loop: one setData per plot and one 3D render per frame ------------------------
+function tick() {
+  plots.render();
+  scene.render();
+  requestAnimationFrame(tick);
+}
+requestAnimationFrame(tick);
+
+// Introspection for the browser tests and the console (read-only use).
+window.quadlab = {
+  api, plots, scene, params, disturbances, stream,
+  get frames() { return frames; },
+  get lastFrame() { return lastFrame; },
+  get connection() { return $('conn').dataset.state; },
+};
