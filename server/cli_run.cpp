@@ -1,63 +1,233 @@
-// `quadlab run`: the headless runner. Same core as the server; prints a metrics table.
+// `quadlab run`: the headless runner. The same core and codec as the server's /api/simulate;
+// writes the series as CSV or JSON and prints a metrics table.
 #include "cli_run.hpp"
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
+#include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
+#include "codec.hpp"
 #include "sim.hpp"
 
 namespace quadlab {
 
 namespace {
 
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+constexpr const char* kHelp =
+    R"(usage: quadlab run [options]
+
+Runs a scenario headless, faster than real time, and prints a metrics table.
+
+  --scenario ID          scenario preset (default paper-4.1; --list shows them)
+  --controllers A,B      controllers, one vehicle each: pid-adrc, smc, pid, ladrc
+                         (default pid-adrc)
+  --duration S           simulated seconds (default: the scenario's)
+  --seed N               seed of every random disturbance (default 1)
+  --dt S                 physics step (default 0.001)
+  --sample-period S      recording period, a multiple of dt (default 0.01)
+  --set KEY=VALUE        change a parameter (repeatable; see GET /api/sessions/default/params)
+  --disturbance JSON     add a disturbance, e.g. '{"kind":"step","channel":"roll","start":5}'
+                         (repeatable; the spec of docs/api.md)
+  --format csv|json      series format (default: from --out's extension, else csv)
+  --out FILE             write the series there ("-": standard output; the table then goes
+                         to standard error)
+  --quiet                no metrics table
+  --list                 list scenarios and controllers
+Exit status: 0 ok, 1 the run diverged, 2 bad arguments.
+)";
+
+double ParseNumber(const std::string& opt, const std::string& s) {
+  std::size_t pos = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &pos);
+  } catch (const std::exception&) {
+    pos = 0;
+  }
+  if (pos != s.size() || s.empty() || !std::isfinite(v))
+    throw UsageError(opt + ": '" + s + "' is not a finite number");
+  return v;
+}
+
+std::vector<std::string> Split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, sep)) out.push_back(item);
+  return out;
+}
+
+std::string Cell(double v) {
+  char buf[32];
+  if (std::isfinite(v))
+    std::snprintf(buf, sizeof buf, "%.4g", v);
+  else
+    std::snprintf(buf, sizeof buf, "-");
+  return buf;
+}
+
 void PrintMetricsTable(std::FILE* f, const std::vector<SeriesResult>& results) {
-  std::fprintf(f, "%-9s %-6s %9s %9s %10s %10s %9s %10s %10s %10s\n", "vehicle", "axis",
-               "rise[s]", "settle[s]", "overshoot%", "sse", "iae", "tv", "peak_dev", "recov[s]");
-  auto num = [](double v, char* buf, std::size_t n) {
-    if (std::isfinite(v))
-      std::snprintf(buf, n, "%.4g", v);
-    else
-      std::snprintf(buf, n, "-");
-    return buf;
-  };
+  std::fprintf(f, "%-9s %-6s %8s %9s %10s %11s %9s %9s %10s %9s %9s\n", "vehicle", "axis",
+               "rise_s", "settle_s", "overshoot%", "ss_error", "iae", "tv", "effort", "peak_dev",
+               "recov_s");
   for (const auto& r : results) {
     for (int a = 0; a < 6; ++a) {
       const AxisMetrics& m = r.metrics[a];
-      char b[8][32];
-      std::fprintf(f, "%-9s %-6s %9s %9s %10s %10s %9s %10s %10s %10s\n",
+      std::fprintf(f, "%-9s %-6s %8s %9s %10s %11s %9s %9s %10s %9s %9s\n",
                    std::string(ControllerId(r.kind)).c_str(), std::string(kAxisNames[a]).c_str(),
-                   num(m.rise_time, b[0], 32), num(m.settling_time, b[1], 32),
-                   num(m.overshoot, b[2], 32), num(m.steady_state_error, b[3], 32),
-                   num(m.iae, b[4], 32), num(m.tv, b[5], 32), num(m.peak_deviation, b[6], 32),
-                   num(m.recovery_time, b[7], 32));
+                   Cell(m.rise_time).c_str(), Cell(m.settling_time).c_str(),
+                   Cell(m.overshoot).c_str(), Cell(m.steady_state_error).c_str(),
+                   Cell(m.iae).c_str(), Cell(m.tv).c_str(), Cell(m.effort).c_str(),
+                   Cell(m.peak_deviation).c_str(), Cell(m.recovery_time).c_str());
     }
   }
+}
+
+void PrintList() {
+  std::printf("scenarios:\n");
+  for (const Scenario& s : Scenarios())
+    std::printf("  %-14s %s (%g s)\n", s.id.c_str(), s.name.c_str(), s.duration);
+  std::printf("controllers:\n");
+  for (ControllerKind k : kAllControllers)
+    std::printf("  %-14s %s\n", std::string(ControllerId(k)).c_str(),
+                std::string(ControllerName(k)).c_str());
+}
+
+int Run(const std::vector<std::string>& args) {
+  SimConfig cfg;
+  double duration = -1;
+  std::string format, out;
+  bool quiet = false;
+  std::vector<std::pair<std::string, double>> patch;
+  std::vector<DisturbanceSpec> disturbances;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+      return args[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kHelp, stdout);
+      return 0;
+    } else if (a == "--list") {
+      PrintList();
+      return 0;
+    } else if (a == "--scenario") {
+      cfg.scenario = value();
+      if (!FindScenario(cfg.scenario))
+        throw UsageError("--scenario: unknown scenario '" + cfg.scenario + "' (see --list)");
+    } else if (a == "--controllers") {
+      cfg.controllers.clear();
+      for (const std::string& id : Split(value(), ',')) {
+        auto k = ParseControllerId(id);
+        if (!k) throw UsageError("--controllers: unknown controller '" + id + "' (see --list)");
+        cfg.controllers.push_back(*k);
+      }
+      if (cfg.controllers.empty()) throw UsageError("--controllers: none given");
+    } else if (a == "--duration") {
+      duration = ParseNumber(a, value());
+      if (duration <= 0 || duration > 3600) throw UsageError("--duration must be in (0, 3600] s");
+    } else if (a == "--seed") {
+      const std::string s = value();
+      if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos || s.size() > 19)
+        throw UsageError("--seed: '" + s + "' is not a non-negative integer");
+      cfg.seed = std::stoull(s);
+    } else if (a == "--dt") {
+      cfg.dt = ParseNumber(a, value());
+    } else if (a == "--sample-period") {
+      cfg.sample_period = ParseNumber(a, value());
+    } else if (a == "--set") {
+      const std::string kv = value();
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos) throw UsageError("--set: expected KEY=VALUE, got '" + kv + "'");
+      patch.emplace_back(kv.substr(0, eq), ParseNumber("--set " + kv.substr(0, eq),
+                                                       kv.substr(eq + 1)));
+    } else if (a == "--disturbance") {
+      auto j = ParseJsonBody(value());
+      if (!j) throw UsageError("--disturbance: " + j.error().message);
+      auto d = DecodeDisturbanceJson(j.value(), 0.0);
+      if (!d) throw UsageError("--disturbance: " + d.error().message);
+      disturbances.push_back(d.value());
+    } else if (a == "--format") {
+      format = value();
+      if (format != "csv" && format != "json") throw UsageError("--format must be csv or json");
+    } else if (a == "--out") {
+      out = value();
+    } else if (a == "--quiet") {
+      quiet = true;
+    } else {
+      throw UsageError("unknown option '" + a + "' (see --help)");
+    }
+  }
+  if (!format.empty() && out.empty()) out = "-";
+  if (format.empty()) {
+    const bool json_ext = out.size() > 5 && out.compare(out.size() - 5, 5, ".json") == 0;
+    format = json_ext ? "json" : "csv";
+  }
+
+  std::unique_ptr<Simulation> sim;
+  try {
+    sim = std::make_unique<Simulation>(cfg);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  const auto errors = sim->Patch(patch);
+  if (!errors.empty()) {
+    std::string msg;
+    for (const auto& e : errors) msg += (msg.empty() ? "" : "; ") + e.message;
+    throw UsageError("--set: " + msg + " (nothing applied)");
+  }
+  if (!patch.empty()) sim->Reset();  // controllers start from the patched parameters
+  for (const auto& d : disturbances) sim->disturbances().Add(d);
+  if (duration < 0) duration = sim->scenario().duration;
+
+  const auto results = RunBatch(*sim, duration);
+
+  std::FILE* table = stdout;
+  if (!out.empty()) {
+    const std::string text = format == "json" ? EncodeSeriesJson(results, MetaOf(*sim, duration))
+                                              : EncodeSeriesCsv(results);
+    if (out == "-") {
+      std::fwrite(text.data(), 1, text.size(), stdout);
+      table = stderr;
+    } else {
+      std::ofstream f(out, std::ios::binary);
+      f << text;
+      if (!f) {
+        std::fprintf(stderr, "quadlab run: cannot write '%s'\n", out.c_str());
+        return 2;
+      }
+    }
+  }
+  if (!quiet) {
+    std::fprintf(table, "scenario %s, %g s, seed %llu, dt %g s\n", cfg.scenario.c_str(), duration,
+                 static_cast<unsigned long long>(cfg.seed), cfg.dt);
+    PrintMetricsTable(table, results);
+  }
+  if (sim->diverged()) {
+    std::fprintf(stderr, "quadlab run: diverged: %s\n", sim->divergence_reason().c_str());
+    return 1;
+  }
+  return 0;
 }
 
 }  // namespace
 
 int RunMain(const std::vector<std::string>& args) {
-  SimConfig cfg;
-  double duration = -1;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
-      return args[++i];
-    };
-    if (a == "--scenario") cfg.scenario = value();
-    else if (a == "--duration") duration = std::stod(value());
-    else throw std::invalid_argument("unknown option " + a);
+  try {
+    return Run(args);
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "quadlab run: %s\n", e.what());
+    return 2;
   }
-  Simulation sim(cfg);
-  if (duration < 0) duration = sim.scenario().duration;
-  auto results = RunBatch(sim, duration);
-  PrintMetricsTable(stdout, results);
-  return 0;
 }
 
 }  // namespace quadlab
