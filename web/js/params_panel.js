@@ -117,9 +117,13 @@ export class ParamsPanel {
       this.show(r, wire, src);
       this.queue(p.key, wire);
     };
+    // While the user drags a slider or types in a box, updates from the server skip that element.
+    range.addEventListener('pointerdown', () => { r.busy = range; });
     range.addEventListener('input', () => onInput(range));
-    range.addEventListener('change', () => { onInput(range); this.flush(); });
-    number.addEventListener('change', () => { onInput(number); this.flush(); });
+    range.addEventListener('change', () => { r.busy = null; onInput(range); this.flush(); });
+    number.addEventListener('input', () => { r.busy = number; });
+    number.addEventListener('change', () => { r.busy = null; onInput(number); this.flush(); });
+    number.addEventListener('blur', () => { r.busy = null; });
     wrap.append(range, number);
     return wrap;
   }
@@ -140,8 +144,8 @@ export class ParamsPanel {
       if (except !== r.range) r.range.checked = wire !== 0;
     } else {
       const d = roundToStep(wire * r.disp.scale, (r.step * r.disp.scale) / 1000);
-      if (except !== r.range && document.activeElement !== r.range) r.range.value = String(d);
-      if (except !== r.number && document.activeElement !== r.number) r.number.value = String(d);
+      if (except !== r.range && r.busy !== r.range) r.range.value = String(d);
+      if (except !== r.number && r.busy !== r.number) r.number.value = String(d);
       r.range.setAttribute('aria-valuetext', `${fmt(d, 4)} ${r.disp.unit}`.trim());
     }
     const def = r.info.default;

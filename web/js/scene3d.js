@@ -123,7 +123,9 @@ export class Scene3D {
     this.camera = new THREE.PerspectiveCamera(45, 1, 0.05, 200);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.enableDamping = true;
-    this.controls.listenToKeyEvents?.(window);
+    // Arrow keys orbit only while the canvas has focus (on window they would hijack sliders).
+    this.renderer.domElement.tabIndex = 0;
+    this.controls.listenToKeyEvents?.(this.renderer.domElement);
     this.homeView();
 
     this.scene.add(new THREE.HemisphereLight(0xdde8ff, 0x202428, 1.6));

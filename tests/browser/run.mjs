@@ -1,0 +1,346 @@
+// Browser tests of the QuadLab dashboard: playwright-core drives Debian's chromium headless
+// against a real `quadlab serve` started here on a free port.
+//
+//   node tests/browser/run.mjs --quadlab build/quadlab --web-root web --artifacts build/artifacts
+//        [--screenshot docs/screenshot.png] [--headed]
+//
+// Prints one line per check and a closing `N passed, M failed`; exits non-zero on failure.
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import net from 'node:net';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const HERE = path.dirname(fileURLToPath(import.meta.url));
+const CHROMIUM = '/usr/lib/chromium/chromium';
+// Flags measured to work as root on this kind of machine (shared/NOTES-deps.md).
+const CHROMIUM_ARGS = [
+  '--no-sandbox', '--disable-gpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+  '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run',
+];
+const SESSION = 'default';
+
+function parseArgs(argv) {
+  const out = {};
+  for (let i = 0; i < argv.length; i++) {
+    const a = argv[i];
+    if (!a.startsWith('--')) continue;
+    const key = a.slice(2);
+    const next = argv[i + 1];
+    if (next === undefined || next.startsWith('--')) out[key] = true;
+    else { out[key] = next; i++; }
+  }
+  return out;
+}
+
+function fail(msg) {
+  console.error(`browser tests: ${msg}`);
+  console.log('0 passed, 1 failed');
+  process.exit(1);
+}
+
+const args = parseArgs(process.argv.slice(2));
+if (!args.quadlab || !args['web-root']) {
+  fail('usage: node run.mjs --quadlab <binary> --web-root <dir> [--artifacts <dir>] [--screenshot <png>]');
+}
+const QUADLAB = path.resolve(args.quadlab);
+const WEB_ROOT = path.resolve(args['web-root']);
+const ARTIFACTS = path.resolve(args.artifacts || path.join(process.cwd(), 'artifacts'));
+
+// --- prerequisites, each with a clear message ------------------------------------------------
+if (!fs.existsSync(QUADLAB)) fail(`quadlab binary not found at ${QUADLAB} (build it first)`);
+if (!fs.existsSync(CHROMIUM)) fail(`chromium not found at ${CHROMIUM}: install Debian's package (apt-get install chromium)`);
+if (!fs.existsSync(path.join(WEB_ROOT, 'index.html'))) fail(`no index.html in --web-root ${WEB_ROOT}`);
+for (const dep of ['three/build/three.module.js', 'uplot/dist/uPlot.esm.js']) {
+  if (!fs.existsSync(path.join(WEB_ROOT, 'node_modules', dep))) {
+    fail(`${path.join(WEB_ROOT, 'node_modules', dep)} missing: run \`npm ci\` in ${WEB_ROOT}`);
+  }
+}
+let chromium;
+try {
+  ({ chromium } = await import('playwright-core'));
+} catch {
+  fail(`playwright-core is not installed: run \`npm ci\` in ${HERE}`);
+}
+fs.mkdirSync(ARTIFACTS, { recursive: true });
+
+// --- server ----------------------------------------------------------------------------------
+function freePort() {
+  return new Promise((resolve, reject) => {
+    const s = net.createServer();
+    s.unref();
+    s.on('error', reject);
+    s.listen(0, '127.0.0.1', () => { const { port } = s.address(); s.close(() => resolve(port)); });
+  });
+}
+
+const serverLog = fs.createWriteStream(path.join(ARTIFACTS, 'browser-server.log'));
+let server = null;
+
+async function startServer(port) {
+  const child = spawn(QUADLAB, ['serve', '--port', String(port), '--web-root', WEB_ROOT], { stdio: ['ignore', 'pipe', 'pipe'] });
+  child.stdout.pipe(serverLog, { end: false });
+  child.stderr.pipe(serverLog, { end: false });
+  let exited = null;
+  child.on('exit', (code, sig) => { exited = { code, sig }; });
+  const deadline = Date.now() + 20000;
+  while (Date.now() < deadline) {
+    if (exited) throw new Error(`quadlab serve exited early (${JSON.stringify(exited)}); see ${serverLog.path}`);
+    try {
+      const r = await fetch(`http://127.0.0.1:${port}/api/health`);
+      if (r.ok) return child;
+    } catch { /* not up yet */ }
+    await sleep(100);
+  }
+  child.kill('SIGKILL');
+  throw new Error(`quadlab serve did not answer /api/health on port ${port} within 20 s`);
+}
+
+async function stopServer(child) {
+  if (!child || child.exitCode !== null || child.signalCode !== null) return;
+  const done = new Promise((r) => child.once('exit', r));
+  child.kill('SIGTERM');
+  const t = setTimeout(() => child.kill('SIGKILL'), 5000);
+  await done;
+  clearTimeout(t);
+}
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+async function api(port, method, p, body) {
+  const init = { method, headers: {} };
+  if (body !== undefined) { init.headers['Content-Type'] = 'application/json'; init.body = JSON.stringify(body); }
+  const r = await fetch(`http://127.0.0.1:${port}${p}`, init);
+  const text = await r.text();
+  let data = null;
+  try { data = text ? JSON.parse(text) : null; } catch { data = text; }
+  if (!r.ok) throw new Error(`${method} ${p} -> ${r.status} ${text.slice(0, 200)}`);
+  return data;
+}
+const listOf = (d, k) => (Array.isArray(d) ? d : (d && Array.isArray(d[k]) ? d[k] : []));
+
+async function until(what, fn, timeoutMs = 8000, everyMs = 100) {
+  const deadline = Date.now() + timeoutMs;
+  let last;
+  while (Date.now() < deadline) {
+    try { last = await fn(); if (last) return last; } catch (e) { last = e; }
+    await sleep(everyMs);
+  }
+  throw new Error(`timed out after ${timeoutMs / 1000} s waiting for ${what}${last instanceof Error ? ` (${last.message})` : ''}`);
+}
+
+// --- checks ----------------------------------------------------------------------------------
+const results = [];
+async function check(name, fn) {
+  const t0 = Date.now();
+  try {
+    await fn();
+    results.push({ name, ok: true });
+    console.log(`PASS ${name} (${((Date.now() - t0) / 1000).toFixed(1)} s)`);
+  } catch (e) {
+    results.push({ name, ok: false, error: e.message });
+    console.log(`FAIL ${name}: ${e.message}`);
+  }
+}
+function assert(cond, msg) { if (!cond) throw new Error(msg); }
+
+const port = await freePort();
+let browser = null;
+const watchdog = setTimeout(() => { console.log('FAIL watchdog: browser tests took over 150 s'); finish(1); }, 150000);
+
+async function finish(code) {
+  clearTimeout(watchdog);
+  try { await browser?.close(); } catch { /* ignore */ }
+  await stopServer(server).catch(() => {});
+  const passed = results.filter((r) => r.ok).length;
+  const failed = results.length - passed + (code && results.every((r) => r.ok) ? 1 : 0);
+  console.log(`${passed} passed, ${failed} failed`);
+  process.exit(failed ? 1 : 0);
+}
+
+try {
+  server = await startServer(port);
+} catch (e) {
+  results.push({ name: 'server starts', ok: false });
+  console.log(`FAIL server starts: ${e.message}`);
+  await finish(1);
+}
+
+browser = await chromium.launch({ executablePath: CHROMIUM, headless: !args.headed, args: CHROMIUM_ARGS });
+const context = await browser.newContext({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
+const page = await context.newPage();
+const consoleErrors = [];
+let expectNetworkErrors = false;  // while the server is deliberately down
+page.on('console', (m) => {
+  if (m.type() !== 'error') return;
+  const text = m.text();
+  if (expectNetworkErrors && /ERR_CONNECTION_REFUSED|ERR_EMPTY_RESPONSE|ERR_CONNECTION_RESET|Failed to load resource|EventSource/i.test(text)) return;
+  consoleErrors.push(text);
+});
+page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
+const base = `http://127.0.0.1:${port}`;
+const shot = (name) => page.screenshot({ path: path.join(ARTIFACTS, name) });
+const q = (fn, arg) => page.evaluate(fn, arg);
+
+await check('page loads without console errors and goes live', async () => {
+  const resp = await page.goto(`${base}/`, { waitUntil: 'load' });
+  assert(resp && resp.ok(), `GET / answered ${resp && resp.status()}`);
+  await until('the connection indicator to say live', () => q(() => window.quadlab?.connection === 'live'), 10000);
+  await until('20 frames', () => q(() => window.quadlab.frames >= 20), 10000);
+  await sleep(1000);
+  assert(consoleErrors.length === 0, `console errors: ${consoleErrors.join(' | ')}`);
+});
+
+await check('layout fits 1280x800 without scrolling', async () => {
+  const { w, h } = await q(() => ({ w: document.documentElement.scrollWidth, h: document.documentElement.scrollHeight }));
+  assert(w <= 1280 && h <= 800, `page is ${w}x${h}`);
+});
+
+await check('controls are labelled and keyboard reachable', async () => {
+  const unlabelled = await q(() => {
+    const bad = [];
+    for (const el of document.querySelectorAll('button, input, select, a[href]')) {
+      if (el.type === 'hidden' || el.hidden) continue;
+      const name = el.getAttribute('aria-label') || el.labels?.[0]?.textContent || el.title || el.textContent || el.placeholder;
+      if (!name || !name.trim()) bad.push(el.outerHTML.slice(0, 80));
+      if (el.tabIndex < 0 && el.getAttribute('role') !== 'tab') bad.push(`not focusable: ${el.outerHTML.slice(0, 80)}`);
+    }
+    return bad;
+  });
+  assert(unlabelled.length === 0, `unlabelled: ${unlabelled.slice(0, 5).join(' ; ')}`);
+  // Tab from the top reaches the run controls.
+  await page.keyboard.press('Tab');
+  let reached = false;
+  for (let i = 0; i < 12 && !reached; i++) {
+    reached = await q(() => document.activeElement?.id === 'btn-pause');
+    if (!reached) await page.keyboard.press('Tab');
+  }
+  assert(reached, 'Tab never reached the Pause button');
+  await page.keyboard.press('Escape');
+  await q(() => document.activeElement?.blur());
+});
+
+await check('3D canvas renders something (pixels are not blank)', async () => {
+  const frac = await until('a non-blank 3D canvas', async () => {
+    const f = await q(() => window.quadlab.scene.nonBlankFraction());
+    return f > 0.02 ? f : 0;
+  }, 5000);
+  assert(frac > 0.02, `only ${(frac * 100).toFixed(2)} % of pixels differ from the background`);
+});
+
+await check('plots receive data from the frames\' samples', async () => {
+  const dbg = await until('every plot to have data', async () => {
+    const d = await q(() => window.quadlab.plots.debug());
+    return d.plots.length >= 6 && d.plots.every((p) => p.hasData && p.points > 50) ? d : null;
+  }, 10000);
+  const frame = await q(() => window.quadlab.lastFrame);
+  assert(frame.samples?.length, 'frames carry no samples');
+  assert(dbg.received > 100, `only ${dbg.received} samples received`);
+  await shot('dashboard.png');
+});
+
+// Pick a slider: an ADRC ESO gain if there is one (the issue's example), else the first one.
+let sliderKey = null;
+await check('moving a slider changes the server\'s parameter', async () => {
+  await page.click('#tab-gains');
+  const table = listOf(await api(port, 'GET', `/api/sessions/${SESSION}/params`), 'params');
+  assert(table.length > 0, 'GET params returned no parameters');
+  const keys = await q(() => [...document.querySelectorAll('#pane-gains input[type="range"]')].map((e) => e.dataset.key));
+  assert(keys.length === table.filter((p) => (p.kind || 'real') !== 'bool').length,
+    `${keys.length} sliders for ${table.length} parameters`);
+  sliderKey = keys.find((k) => /adrc\.roll\.beta1$/.test(k)) || keys[0];
+  const before = table.find((p) => p.key === sliderKey).value;
+  const sel = `#pane-gains input[type="range"][data-key="${sliderKey}"]`;
+  await q((s) => { const e = document.querySelector(s); e.closest('details').open = true; e.scrollIntoView(); }, sel);
+  await page.focus(sel);
+  for (let i = 0; i < 8; i++) await page.keyboard.press('ArrowRight');
+  await page.keyboard.press('Tab');
+  const after = await until(`${sliderKey} to change on the server`, async () => {
+    const t = listOf(await api(port, 'GET', `/api/sessions/${SESSION}/params`), 'params');
+    const v = t.find((p) => p.key === sliderKey).value;
+    return v !== before ? { v } : null;
+  }, 5000);
+  const shown = await q((k) => Number(document.querySelector(`#pane-gains .param[data-key="${k}"] input[type="number"]`).value), sliderKey);
+  const info = table.find((p) => p.key === sliderKey);
+  const scale = info.unit === 'rad' || info.unit === 'rad/s' ? 180 / Math.PI : 1;
+  assert(Math.abs(shown - after.v * scale) <= Math.abs(info.step * scale) + 1e-9,
+    `page shows ${shown}, server has ${after.v}`);
+});
+
+await check('a change made elsewhere shows up through event: params', async () => {
+  assert(sliderKey, 'no slider from the previous check');
+  const table = listOf(await api(port, 'GET', `/api/sessions/${SESSION}/params`), 'params');
+  const info = table.find((p) => p.key === sliderKey);
+  const target = Number((info.default + (info.max - info.default) * 0.25).toFixed(6));
+  await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [sliderKey]: target });
+  await until('the page to show the scripted value', async () => {
+    const shown = await q((k) => Number(document.querySelector(`#pane-gains .param[data-key="${k}"] input[type="number"]`).value), sliderKey);
+    return Math.abs(shown - target) <= Math.max(Math.abs(info.step), 1e-9);
+  }, 5000);
+  // Reset the group from the page: back to the default on the server.
+  await q((k) => document.querySelector(`#pane-gains .param[data-key="${k}"]`).closest('details').querySelector('summary button').click(), sliderKey);
+  await until('the group reset to reach the server', async () => {
+    const t = listOf(await api(port, 'GET', `/api/sessions/${SESSION}/params`), 'params');
+    return t.find((p) => p.key === sliderKey).value === info.default;
+  }, 5000);
+});
+
+await check('a disturbance button creates the disturbance on the server and it shows in the plots', async () => {
+  await page.click('#tab-dist');
+  await page.fill('#dist-step-mag', '1');
+  await page.fill('#dist-step-dur', '');
+  await page.click('[data-dist="step-roll"]');
+  const d = await until('a step on roll in GET disturbances', async () => {
+    const list = listOf(await api(port, 'GET', `/api/sessions/${SESSION}/disturbances`), 'disturbances');
+    return list.find((x) => x.kind === 'step' && x.channel === 'roll');
+  }, 5000);
+  assert(d.magnitude === 1, `magnitude ${d.magnitude}`);
+  const veh = await q(() => window.quadlab.plots.adrcVehicle);
+  await until('dist_roll in the plot buffer', () => q((v) => window.quadlab.plots.recentMaxAbs(v, 'dist_roll', 1) > 0.5, veh), 5000);
+  await until('the disturbance in the active list', () => q(() => /step φ/.test(document.querySelector('#pane-dist .dist-list').textContent)), 3000);
+  await sleep(1500);  // let the ESO's z3 rise in the plot for the artefact
+  await shot('disturbance.png');
+  await page.click('[data-dist="clear"]');
+  await until('no disturbances left on the server', async () =>
+    listOf(await api(port, 'GET', `/api/sessions/${SESSION}/disturbances`), 'disturbances').length === 0, 5000);
+});
+
+await check('the page reconnects after the server is killed and restarted on the same port', async () => {
+  // A non-default value that the restarted server will not have: the page must re-fetch params.
+  const table = listOf(await api(port, 'GET', `/api/sessions/${SESSION}/params`), 'params');
+  const info = table.find((p) => p.key === sliderKey) || table[0];
+  const odd = Number((info.default + (info.max - info.default) * 0.1).toFixed(6));
+  await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [info.key]: odd });
+  const shownOdd = () => q((k) => Number(document.querySelector(`#pane-gains .param[data-key="${k}"] input[type="number"]`)?.value), info.key);
+  await until('the page to show the patched value', async () => Math.abs((await shownOdd()) - odd) <= Math.abs(info.step) + 1e-9, 5000);
+
+  expectNetworkErrors = true;
+  const killed = server;
+  killed.kill('SIGKILL');
+  await new Promise((r) => (killed.exitCode !== null || killed.signalCode !== null ? r() : killed.once('exit', r)));
+  await until('the indicator to leave "live"', () => q(() => window.quadlab.connection !== 'live'), 6000);
+  await shot('disconnected.png');
+  const framesBefore = await q(() => window.quadlab.frames);
+  server = await startServer(port);
+  await until('the indicator to say live again', () => q(() => window.quadlab.connection === 'live'), 15000);
+  await until('new frames', () => q((n) => window.quadlab.frames > n + 20, framesBefore), 8000);
+  await until('params re-fetched after the reconnect', async () => Math.abs((await shownOdd()) - info.default) <= Math.abs(info.step) + 1e-9, 5000);
+  await until('plots to have data again', () => q(() => window.quadlab.plots.debug().plots.every((p) => p.hasData)), 8000);
+  expectNetworkErrors = false;
+  await sleep(500);
+  assert(consoleErrors.length === 0, `console errors: ${consoleErrors.join(' | ')}`);
+  await shot('reconnected.png');
+});
+
+if (args.screenshot) {
+  await check('README screenshot', async () => {
+    await page.click('#tab-flight');
+    await page.reload({ waitUntil: 'load' });
+    await until('live', () => q(() => window.quadlab?.connection === 'live'), 10000);
+    await sleep(Number(args['screenshot-delay'] || 8000));
+    await page.screenshot({ path: path.resolve(args.screenshot) });
+  });
+}
+
+await finish(0);
