@@ -1,0 +1,394 @@
+#include "api.hpp"
+
+#include <charconv>
+
+namespace quadlab {
+
+namespace {
+
+constexpr const char* kId = R"(([A-Za-z0-9_-]{1,64}))";
+
+std::string SessionPath(const std::string& tail) {
+  return std::string("/api/sessions/") + kId + tail;
+}
+
+/// Releases a counter slot on scope exit.
+struct SlotGuard {
+  std::atomic<std::size_t>& n;
+  ~SlotGuard() { --n; }
+};
+
+Result<std::string> Format(const ApiRequest& r) {
+  auto it = r.query.find("format");
+  if (it == r.query.end() || it->second == "json") return std::string("json");
+  if (it->second == "csv") return std::string("csv");
+  return MakeError(400, "bad_request", "format must be json or csv", "format");
+}
+
+}  // namespace
+
+ApiResponse JsonResponse(int status, const Json& j) {
+  ApiResponse r;
+  r.status = status;
+  r.body = j.dump(-1, ' ', false, Json::error_handler_t::replace);
+  return r;
+}
+
+ApiResponse ErrorResponse(const ApiError& e) {
+  ApiResponse r;
+  r.status = e.status;
+  r.body = EncodeError(e);
+  return r;
+}
+
+const std::string& PlaceholderPage() {
+  static const std::string page =
+      "<!doctype html><html><head><meta charset=\"utf-8\"><title>QuadLab</title></head>"
+      "<body><h1>QuadLab</h1><p>The server is running; the dashboard (web/) is not installed "
+      "here.</p><ul><li><a href=\"/api/health\">/api/health</a></li>"
+      "<li><a href=\"/api/openapi.json\">/api/openapi.json</a></li>"
+      "<li><a href=\"/api/sessions/default\">/api/sessions/default</a></li></ul></body></html>\n";
+  return page;
+}
+
+Result<std::vector<SeriesResult>> RunSimulate(const SimulateSpec& spec, BatchMeta* meta) {
+  auto built = BuildSimulation(spec.config, spec.params);
+  if (!built) return built.error();
+  Simulation& sim = *built.value();
+  for (const auto& d : spec.disturbances) sim.disturbances().Add(d);
+  if (spec.reference) {
+    const Reference r = ApplyReferencePatch(sim.CurrentReference(), *spec.reference);
+    ReferenceTrajectory traj;
+    traj.x = r.x;
+    traj.y = r.y;
+    traj.z = r.z;
+    traj.yaw = r.yaw;
+    sim.SetReference(traj);
+  }
+  auto runs = RunBatch(sim, spec.duration);
+  if (meta) *meta = MetaOf(sim, spec.duration);
+  return runs;
+}
+
+Api::Api(SessionManager& sessions, ApiOptions opt) : sessions_(sessions), opt_(std::move(opt)) {
+  BuildRoutes();
+  openapi_ = BuildOpenApi(routes_, opt_.version).dump(2);
+}
+
+Result<std::shared_ptr<Session>> Api::FindSession(const ApiRequest& r) const {
+  const std::string id = r.captures.empty() ? std::string() : r.captures[0];
+  auto s = sessions_.Find(id);
+  if (!s) return MakeError(404, "not_found", "no session '" + id + "'", "id");
+  return s;
+}
+
+void Api::BuildRoutes() {
+  auto add = [this](Route r) { routes_.push_back(std::move(r)); };
+  const DecodeLimits lim = sessions_.options().limits;
+
+  {
+    Route r;
+    r.method = "GET", r.path = "/", r.pattern = "/", r.operation_id = "dashboard";
+    r.summary = "The dashboard page (web/), or a placeholder when it is not installed";
+    r.content_type = "text/html";
+    r.handler = [](const ApiRequest&) {
+      ApiResponse res;
+      res.content_type = "text/html; charset=utf-8";
+      res.body = PlaceholderPage();
+      return res;
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/health", r.pattern = "/api/health";
+    r.operation_id = "health", r.summary = "Liveness and version";
+    r.response_schema = "Health";
+    r.handler = [this](const ApiRequest&) {
+      return JsonResponse(200, Json{{"status", "ok"},
+                                    {"version", opt_.version},
+                                    {"sessions", sessions_.List().size()},
+                                    {"streams", open_streams.load()}});
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/openapi.json", r.pattern = "/api/openapi.json";
+    r.operation_id = "openapi", r.summary = "This OpenAPI 3 document";
+    r.handler = [this](const ApiRequest&) {
+      ApiResponse res;
+      res.body = openapi_;
+      return res;
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/scenarios", r.pattern = "/api/scenarios";
+    r.operation_id = "listScenarios", r.summary = "Scenario presets";
+    r.handler = [](const ApiRequest&) { return JsonResponse(200, ScenariosToJson()); };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/controllers", r.pattern = "/api/controllers";
+    r.operation_id = "listControllers", r.summary = "Controller kinds with descriptions";
+    r.handler = [](const ApiRequest&) { return JsonResponse(200, ControllersToJson()); };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/params", r.pattern = "/api/params";
+    r.operation_id = "paramTable", r.summary = "The parameter table with default values";
+    r.response_schema = "ParamList";
+    r.handler = [](const ApiRequest&) { return JsonResponse(200, ParamsToJson(Params{})); };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/sessions", r.pattern = "/api/sessions";
+    r.operation_id = "listSessions", r.summary = "Live sessions";
+    r.handler = [this](const ApiRequest&) {
+      Json list = Json::array();
+      for (const auto& s : sessions_.List()) list.push_back(SessionInfoToJson(s->Info()));
+      return JsonResponse(200, list);
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "POST", r.path = "/api/sessions", r.pattern = "/api/sessions";
+    r.operation_id = "createSession", r.summary = "Create a live session";
+    r.request_schema = "SessionSpec", r.success = 201;
+    r.handler = [this, lim](const ApiRequest& q) {
+      auto spec = DecodeSessionSpec(q.body, lim);
+      if (!spec) return ErrorResponse(spec.error());
+      auto s = sessions_.Create(spec.value());
+      if (!s) return ErrorResponse(s.error());
+      auto res = JsonResponse(
+          201, Json{{"id", s.value()->id()}, {"session", SessionInfoToJson(s.value()->Info())}});
+      res.headers.emplace_back("Location", "/api/sessions/" + s.value()->id());
+      return res;
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/sessions/{id}", r.pattern = SessionPath("");
+    r.operation_id = "getSession", r.summary = "Snapshot (the frame schema, without samples)";
+    r.response_schema = "Frame";
+    r.handler = [this](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      ApiResponse res;
+      res.body = s.value()->Snapshot();
+      return res;
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "DELETE", r.path = "/api/sessions/{id}", r.pattern = SessionPath("");
+    r.operation_id = "deleteSession", r.summary = "Delete a session (not `default`)";
+    r.handler = [this](const ApiRequest& q) {
+      const std::string id = q.captures.at(0);
+      if (auto e = sessions_.Delete(id)) return ErrorResponse(*e);
+      return JsonResponse(200, Json{{"id", id}, {"deleted", true}});
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/sessions/{id}/params", r.pattern = SessionPath("/params");
+    r.operation_id = "getParams", r.summary = "The parameter table with the current values";
+    r.response_schema = "ParamList";
+    r.handler = [this](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      return JsonResponse(200, s.value()->ParamsJson());
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "PATCH", r.path = "/api/sessions/{id}/params", r.pattern = SessionPath("/params");
+    r.operation_id = "patchParams";
+    r.summary = "Change parameters: all applied, or none and 422 listing every error";
+    r.request_schema = "ParamPatch";
+    r.handler = [this, lim](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      auto patch = DecodeParamPatch(q.body, lim);
+      if (!patch) return ErrorResponse(patch.error());
+      auto out = s.value()->PatchParams(patch.value());
+      if (!out) return ErrorResponse(out.error());
+      return JsonResponse(200, out.value());
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "POST", r.path = "/api/sessions/{id}/reference",
+    r.pattern = SessionPath("/reference");
+    r.operation_id = "setReference", r.summary = "Set-point {x, y, z, yaw} (any subset)";
+    r.request_schema = "Reference";
+    r.handler = [this, lim](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      auto ref = DecodeReference(q.body, lim);
+      if (!ref) return ErrorResponse(ref.error());
+      auto out = s.value()->SetReference(ref.value());
+      if (!out) return ErrorResponse(out.error());
+      return JsonResponse(200, out.value());
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/sessions/{id}/disturbances",
+    r.pattern = SessionPath("/disturbances");
+    r.operation_id = "listDisturbances", r.summary = "Disturbances of the session";
+    r.handler = [this](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      return JsonResponse(200, s.value()->DisturbancesJson());
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "POST", r.path = "/api/sessions/{id}/disturbances",
+    r.pattern = SessionPath("/disturbances");
+    r.operation_id = "addDisturbance", r.summary = "Add a disturbance (no start: now)";
+    r.request_schema = "DisturbanceSpec", r.success = 201;
+    r.handler = [this](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      auto spec = DecodeDisturbance(q.body, s.value()->Time());
+      if (!spec) return ErrorResponse(spec.error());
+      auto id = s.value()->AddDisturbance(spec.value());
+      if (!id) return ErrorResponse(id.error());
+      return JsonResponse(201, Json{{"id", id.value()}});
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "DELETE", r.path = "/api/sessions/{id}/disturbances",
+    r.pattern = SessionPath("/disturbances");
+    r.operation_id = "clearDisturbances", r.summary = "Clear every disturbance";
+    r.handler = [this](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      s.value()->ClearDisturbances();
+      return JsonResponse(200, Json{{"cleared", true}});
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "DELETE", r.path = "/api/sessions/{id}/disturbances/{did}",
+    r.pattern = SessionPath("/disturbances/([0-9]{1,19})");
+    r.operation_id = "deleteDisturbance", r.summary = "Remove one disturbance";
+    r.handler = [this](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      const std::string& text = q.captures.at(1);
+      std::uint64_t did = 0;
+      auto rc = std::from_chars(text.data(), text.data() + text.size(), did);
+      if (rc.ec != std::errc() || !s.value()->RemoveDisturbance(did))
+        return ErrorResponse(MakeError(404, "not_found", "no disturbance " + text, "did"));
+      return JsonResponse(200, Json{{"id", did}, {"deleted", true}});
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "POST", r.path = "/api/sessions/{id}/control", r.pattern = SessionPath("/control");
+    r.operation_id = "control";
+    r.summary =
+        "pause | resume | reset | step (steps) | load (scenario, controllers, seed); "
+        "time_scale";
+    r.request_schema = "Control", r.response_schema = "Status";
+    r.handler = [this, lim](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      auto c = DecodeControl(q.body, lim);
+      if (!c) return ErrorResponse(c.error());
+      auto out = s.value()->Control(c.value());
+      if (!out) return ErrorResponse(out.error());
+      return JsonResponse(200, out.value());
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/sessions/{id}/history", r.pattern = SessionPath("/history");
+    r.operation_id = "history", r.summary = "Recorded samples (ring buffer), JSON or CSV";
+    r.query = {"format", "since"};
+    r.response_schema = "Series";
+    r.handler = [this](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      auto fmt = Format(q);
+      if (!fmt) return ErrorResponse(fmt.error());
+      auto it = q.query.find("since");
+      auto since = DecodeSince(it == q.query.end() ? std::string_view() : it->second);
+      if (!since) return ErrorResponse(since.error());
+      BatchMeta meta;
+      auto runs = s.value()->History(since.value(), &meta);
+      ApiResponse res;
+      if (fmt.value() == "csv") {
+        res.content_type = "text/csv; charset=utf-8";
+        res.body = EncodeSeriesCsv(runs);
+      } else {
+        res.body = EncodeSeriesJson(runs, meta);
+      }
+      return res;
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/sessions/{id}/events", r.pattern = SessionPath("/events");
+    r.operation_id = "events";
+    r.summary = "Server-Sent Events: frame (~60 Hz, id = seq), params, status; heartbeats";
+    r.content_type = "text/event-stream", r.streaming = true;
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "POST", r.path = "/api/simulate", r.pattern = "/api/simulate";
+    r.operation_id = "simulate";
+    r.summary = "Batch run faster than real time: series + metrics per vehicle (JSON or CSV)";
+    r.request_schema = "SimulateSpec", r.response_schema = "Series";
+    r.query = {"format"};
+    r.handler = [this, lim](const ApiRequest& q) {
+      auto fmt = Format(q);
+      if (!fmt) return ErrorResponse(fmt.error());
+      auto spec = DecodeSimulateSpec(q.body, lim);
+      if (!spec) return ErrorResponse(spec.error());
+      if (++active_batches_ > opt_.max_concurrent_batches) {
+        --active_batches_;
+        return ErrorResponse(
+            MakeError(503, "limit_reached", "too many batch runs at once; retry shortly"));
+      }
+      SlotGuard guard{active_batches_};
+      BatchMeta meta;
+      auto runs = RunSimulate(spec.value(), &meta);
+      if (!runs) return ErrorResponse(runs.error());
+      ApiResponse res;
+      if (fmt.value() == "csv") {
+        res.content_type = "text/csv; charset=utf-8";
+        res.body = EncodeSeriesCsv(runs.value());
+      } else {
+        res.body = EncodeSeriesJson(runs.value(), meta);
+      }
+      return res;
+    };
+    add(std::move(r));
+  }
+}
+
+}  // namespace quadlab

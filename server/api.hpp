@@ -1,0 +1,90 @@
+// The REST API as a route table of thin handlers (decode -> pure function -> encode), with no
+// sockets: the HTTP layer (http_server.cpp) binds each route to cpp-httplib, the OpenAPI
+// document is generated from the same table, and tests can call handlers directly.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "codec.hpp"
+#include "session.hpp"
+
+namespace quadlab {
+
+struct ApiRequest {
+  std::string method;
+  std::string path;
+  std::vector<std::string> captures;         // the route pattern's groups, in order
+  std::map<std::string, std::string> query;  // first value of each query parameter
+  std::string body;
+};
+
+struct ApiResponse {
+  int status{200};
+  std::string content_type{"application/json"};
+  std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;
+};
+
+ApiResponse JsonResponse(int status, const Json& j);
+ApiResponse ErrorResponse(const ApiError& e);
+
+struct Route {
+  std::string method;   // GET | POST | PATCH | DELETE
+  std::string path;     // OpenAPI template, e.g. /api/sessions/{id}
+  std::string pattern;  // regex for the router, groups = path parameters
+  std::string operation_id;
+  std::string summary;
+  std::string request_schema;      // components/schemas name of the JSON body, or ""
+  std::string response_schema;     // components/schemas name of the success body, or ""
+  std::vector<std::string> query;  // query parameter names (documented in OpenAPI)
+  int success{200};
+  std::string content_type{"application/json"};  // of the success response
+  bool streaming{false};                         // SSE: served by the HTTP layer, handler unused
+  std::function<ApiResponse(const ApiRequest&)> handler;
+};
+
+struct ApiOptions {
+  std::size_t max_concurrent_batches{2};  // POST /api/simulate running at once
+  std::string version{"0.0.0"};
+  std::size_t max_streams{128};
+};
+
+class Api {
+ public:
+  Api(SessionManager& sessions, ApiOptions opt);
+
+  const std::vector<Route>& routes() const { return routes_; }
+  /// The OpenAPI 3 document (generated once from routes() and ParamTable()).
+  const std::string& OpenApiJson() const { return openapi_; }
+  SessionManager& sessions() { return sessions_; }
+  const ApiOptions& options() const { return opt_; }
+
+  /// Open SSE streams (the HTTP layer counts them against options().max_streams).
+  std::atomic<std::size_t> open_streams{0};
+
+ private:
+  void BuildRoutes();
+  Result<std::shared_ptr<Session>> FindSession(const ApiRequest& r) const;
+
+  SessionManager& sessions_;
+  const ApiOptions opt_;
+  std::vector<Route> routes_;
+  std::string openapi_;
+  std::atomic<std::size_t> active_batches_{0};
+};
+
+/// Runs a decoded batch request through the core (same code path as `quadlab run`).
+Result<std::vector<SeriesResult>> RunSimulate(const SimulateSpec& spec, BatchMeta* meta);
+
+/// The OpenAPI 3.0 document for a route table.
+Json BuildOpenApi(const std::vector<Route>& routes, const std::string& version);
+
+/// The placeholder page served at / when the web root has no index.html.
+const std::string& PlaceholderPage();
+
+}  // namespace quadlab

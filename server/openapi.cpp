@@ -1,0 +1,316 @@
+// OpenAPI 3.0 document generated from the route table and the parameter table, so that the
+// document cannot drift from what the server routes and validates.
+#include <regex>
+
+#include "api.hpp"
+
+namespace quadlab {
+
+namespace {
+
+Json Ref(const std::string& name) { return Json{{"$ref", "#/components/schemas/" + name}}; }
+
+Json NumberSchema(const std::string& description) {
+  return Json{{"type", "number"}, {"description", description}};
+}
+
+Json StringEnum(const std::vector<std::string>& values, const std::string& description) {
+  return Json{{"type", "string"}, {"enum", values}, {"description", description}};
+}
+
+std::vector<std::string> ControllerIdList() {
+  std::vector<std::string> ids;
+  for (auto k : kAllControllers) ids.emplace_back(ControllerId(k));
+  return ids;
+}
+
+std::vector<std::string> ScenarioIdList() {
+  std::vector<std::string> ids;
+  for (const auto& s : Scenarios()) ids.push_back(s.id);
+  return ids;
+}
+
+Json ParamPatchSchema() {
+  Json props = Json::object();
+  for (const auto& p : ParamTable()) {
+    Json s = Json::object();
+    std::string desc = p.group + ": " + p.label;
+    if (!p.unit.empty()) desc += " [" + p.unit + "]";
+    if (!p.doc.empty()) desc += ". " + p.doc;
+    if (p.kind == ParamKind::kBool) {
+      s["oneOf"] = Json::array(
+          {Json{{"type", "boolean"}}, Json{{"type", "integer"}, {"minimum", 0}, {"maximum", 1}}});
+    } else {
+      s["type"] = p.kind == ParamKind::kInteger ? "integer" : "number";
+      s["minimum"] = Num(p.min);
+      s["maximum"] = Num(p.max);
+      s["multipleOf"] = p.kind == ParamKind::kInteger ? Json(1) : Json(nullptr);
+      if (s["multipleOf"].is_null()) s.erase("multipleOf");
+    }
+    s["default"] = Num(p.def);
+    s["description"] = desc;
+    props[p.key] = std::move(s);
+  }
+  return Json{{"type", "object"},
+              {"description", "Parameter changes by key; all applied or none (422)."},
+              {"properties", std::move(props)},
+              {"additionalProperties", false}};
+}
+
+Json Schemas() {
+  Json sc = Json::object();
+  sc["Error"] = {{"type", "object"},
+                 {"required", {"error"}},
+                 {"properties",
+                  {{"error",
+                    {{"type", "object"},
+                     {"required", {"code", "message"}},
+                     {"properties",
+                      {{"code", {{"type", "string"}}},
+                       {"message", {{"type", "string"}}},
+                       {"field", {{"type", "string"}}},
+                       {"errors",
+                        {{"type", "array"},
+                         {"items",
+                          {{"type", "object"},
+                           {"properties",
+                            {{"field", {{"type", "string"}}},
+                             {"code", {{"type", "string"}}},
+                             {"message", {{"type", "string"}}}}}}}}}}}}}}}};
+  sc["Health"] = {{"type", "object"},
+                  {"properties",
+                   {{"status", {{"type", "string"}}},
+                    {"version", {{"type", "string"}}},
+                    {"sessions", {{"type", "integer"}}},
+                    {"streams", {{"type", "integer"}}}}}};
+  sc["Param"] = {{"type", "object"},
+                 {"properties",
+                  {{"key", {{"type", "string"}}},
+                   {"group", {{"type", "string"}}},
+                   {"label", {{"type", "string"}}},
+                   {"unit", {{"type", "string"}}},
+                   {"min", {{"type", "number"}}},
+                   {"max", {{"type", "number"}}},
+                   {"step", {{"type", "number"}}},
+                   {"default", {{"type", "number"}}},
+                   {"value", {{"type", "number"}}},
+                   {"kind", StringEnum({"real", "integer", "bool"}, "value kind")},
+                   {"doc", {{"type", "string"}}}}}};
+  sc["ParamList"] = {{"type", "array"}, {"items", Ref("Param")}};
+  sc["ParamPatch"] = ParamPatchSchema();
+  const DisturbanceLimits dl{};
+  sc["DisturbanceSpec"] = {
+      {"type", "object"},
+      {"required", {"kind", "channel"}},
+      {"additionalProperties", false},
+      {"properties",
+       {{"kind", StringEnum({"step", "impulse", "gust", "sine", "noise", "dryden"}, "signal")},
+        {"channel", StringEnum({"x", "y", "z", "roll", "pitch", "yaw"}, "channel")},
+        {"magnitude",
+         {{"type", "number"},
+          {"minimum", -dl.max_magnitude},
+          {"maximum", dl.max_magnitude},
+          {"default", 1},
+          {"description", "m/s^2 or rad/s^2 (impulse: m/s or rad/s; noise/dryden: std/rms)"}}},
+        {"start",
+         {{"type", "number"},
+          {"nullable", true},
+          {"minimum", 0},
+          {"maximum", dl.max_start},
+          {"description", "s (sim time); absent or null: now"}}},
+        {"duration",
+         {{"type", "number"},
+          {"nullable", true},
+          {"exclusiveMinimum", true},
+          {"minimum", 0},
+          {"description", "s; absent or null: until cleared (gust: 2 s)"}}},
+        {"frequency",
+         {{"type", "number"}, {"minimum", 0}, {"maximum", dl.max_frequency}, {"default", 1}}},
+        {"sample_time",
+         {{"type", "number"},
+          {"minimum", dl.min_sample_time},
+          {"maximum", dl.max_sample_time},
+          {"default", 0.01}}},
+        {"tau",
+         {{"type", "number"}, {"minimum", dl.min_tau}, {"maximum", dl.max_tau}, {"default", 1}}}}}};
+  const DecodeLimits lim{};
+  Json controllers = {{"type", "array"},
+                      {"minItems", 1},
+                      {"maxItems", lim.max_controllers},
+                      {"uniqueItems", true},
+                      {"items", StringEnum(ControllerIdList(), "controller id")}};
+  Json scenario = StringEnum(ScenarioIdList(), "scenario preset id");
+  sc["Reference"] = {{"type", "object"},
+                     {"additionalProperties", false},
+                     {"properties",
+                      {{"x", NumberSchema("m")},
+                       {"y", NumberSchema("m")},
+                       {"z", NumberSchema("m")},
+                       {"yaw", NumberSchema("rad")}}}};
+  sc["SessionSpec"] = {
+      {"type", "object"},
+      {"additionalProperties", false},
+      {"properties",
+       {{"id", {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{1,32}$"}}},
+        {"scenario", scenario},
+        {"controllers", controllers},
+        {"seed", {{"type", "integer"}, {"minimum", 0}}},
+        {"realtime",
+         {{"type", "boolean"},
+          {"default", true},
+          {"description", "false: created paused, advanced by control step (or resume)"}}},
+        {"time_scale",
+         {{"type", "number"},
+          {"minimum", lim.min_time_scale},
+          {"maximum", lim.max_time_scale},
+          {"default", 1}}},
+        {"params", Ref("ParamPatch")}}}};
+  sc["SimulateSpec"] = {
+      {"type", "object"},
+      {"additionalProperties", false},
+      {"properties",
+       {{"scenario", scenario},
+        {"controllers", controllers},
+        {"duration",
+         {{"type", "number"},
+          {"minimum", 0},
+          {"maximum", lim.max_batch_duration},
+          {"description", "s; absent or 0: the scenario's duration"}}},
+        {"params", Ref("ParamPatch")},
+        {"disturbances",
+         {{"type", "array"},
+          {"maxItems", lim.max_disturbances},
+          {"items", Ref("DisturbanceSpec")}}},
+        {"seed", {{"type", "integer"}, {"minimum", 0}}},
+        {"sample_period",
+         {{"type", "number"}, {"default", 0.01}, {"description", "s, an integer multiple of dt"}}},
+        {"dt", {{"type", "number"}, {"minimum", 1e-4}, {"maximum", 0.01}, {"default", 0.001}}},
+        {"reference", Ref("Reference")}}}};
+  sc["Control"] = {
+      {"type", "object"},
+      {"additionalProperties", false},
+      {"properties",
+       {{"action", StringEnum({"pause", "resume", "reset", "step", "load"}, "what to do")},
+        {"steps",
+         {{"type", "integer"},
+          {"minimum", 1},
+          {"maximum", lim.max_steps},
+          {"description", "physics steps (action step; pauses first)"}}},
+        {"time_scale",
+         {{"type", "number"}, {"minimum", lim.min_time_scale}, {"maximum", lim.max_time_scale}}},
+        {"scenario", scenario},
+        {"controllers", controllers},
+        {"seed", {{"type", "integer"}, {"minimum", 0}}}}}};
+  sc["Status"] = {{"type", "object"},
+                  {"properties",
+                   {{"session", {{"type", "string"}}},
+                    {"status", StringEnum({"running", "paused", "diverged"}, "")},
+                    {"reason", {{"type", "string"}, {"nullable", true}}},
+                    {"t", {{"type", "number"}}},
+                    {"time_scale", {{"type", "number"}}},
+                    {"seq", {{"type", "integer"}}}}}};
+  Json columns = Json::object();
+  for (const auto& c : SampleColumns())
+    columns[c] = {{"type", "array"}, {"items", {{"type", "number"}, {"nullable", true}}}};
+  Json metric = Json::object();
+  for (const auto& m : MetricNames()) metric[m] = {{"type", "number"}, {"nullable", true}};
+  Json axis_metrics = Json::object();
+  for (auto a : kAxisNames)
+    axis_metrics[std::string(a)] = {{"type", "object"}, {"properties", metric}};
+  sc["Series"] = {
+      {"type", "object"},
+      {"description", "Batch result or history; CSV with ?format=csv (columns t,controller,...)"},
+      {"properties",
+       {{"scenario", {{"type", "string"}}},
+        {"duration", {{"type", "number"}}},
+        {"dt", {{"type", "number"}}},
+        {"sample_period", {{"type", "number"}}},
+        {"seed", {{"type", "integer"}}},
+        {"status", StringEnum({"ok", "diverged"}, "")},
+        {"reason", {{"type", "string"}, {"nullable", true}}},
+        {"columns", {{"type", "array"}, {"items", {{"type", "string"}}}}},
+        {"vehicles",
+         {{"type", "array"},
+          {"items",
+           {{"type", "object"},
+            {"properties",
+             {{"controller", {{"type", "string"}}},
+              {"series", {{"type", "object"}, {"properties", columns}}},
+              {"metrics", {{"type", "object"}, {"properties", axis_metrics}}}}}}}}}}}};
+  sc["Frame"] = {{"type", "object"},
+                 {"description", "A stream frame / snapshot (docs/api.md)"},
+                 {"properties",
+                  {{"session", {{"type", "string"}}},
+                   {"seq", {{"type", "integer"}}},
+                   {"t", {{"type", "number"}}},
+                   {"status", StringEnum({"running", "paused", "diverged"}, "")},
+                   {"reason", {{"type", "string"}, {"nullable", true}}},
+                   {"time_scale", {{"type", "number"}}},
+                   {"rtf", {{"type", "number"}}},
+                   {"scenario", {{"type", "string"}}},
+                   {"sample_period", {{"type", "number"}}},
+                   {"reference", Ref("Reference")},
+                   {"vehicles", {{"type", "array"}, {"items", {{"type", "object"}}}}},
+                   {"disturbances", {{"type", "array"}, {"items", {{"type", "object"}}}}},
+                   {"samples", {{"type", "array"}, {"items", {{"type", "object"}}}}}}}};
+  return sc;
+}
+
+}  // namespace
+
+Json BuildOpenApi(const std::vector<Route>& routes, const std::string& version) {
+  Json paths = Json::object();
+  static const std::regex param_re(R"(\{([A-Za-z_]+)\})");
+  for (const auto& r : routes) {
+    Json op = Json::object();
+    op["operationId"] = r.operation_id;
+    op["summary"] = r.summary;
+    Json params = Json::array();
+    for (auto it = std::sregex_iterator(r.path.begin(), r.path.end(), param_re);
+         it != std::sregex_iterator(); ++it) {
+      params.push_back(Json{{"name", (*it)[1].str()},
+                            {"in", "path"},
+                            {"required", true},
+                            {"schema", {{"type", "string"}}}});
+    }
+    for (const auto& q : r.query) {
+      Json schema = q == "format" ? Json{{"type", "string"}, {"enum", {"json", "csv"}}}
+                                  : Json{{"type", "number"}};
+      params.push_back(Json{{"name", q}, {"in", "query"}, {"required", false}, {"schema", schema}});
+    }
+    if (!params.empty()) op["parameters"] = std::move(params);
+    if (!r.request_schema.empty()) {
+      op["requestBody"] = {
+          {"required", r.request_schema != "SessionSpec" && r.request_schema != "SimulateSpec"},
+          {"content", {{"application/json", {{"schema", Ref(r.request_schema)}}}}}};
+    }
+    Json content = Json::object();
+    Json schema = r.response_schema.empty() ? Json{{"type", "object"}} : Ref(r.response_schema);
+    if (r.content_type == "application/json") {
+      content["application/json"] = {{"schema", schema}};
+      if (r.response_schema == "Series") content["text/csv"] = {{"schema", {{"type", "string"}}}};
+    } else {
+      content[r.content_type] = {{"schema", {{"type", "string"}}}};
+    }
+    op["responses"] = {
+        {std::to_string(r.success), {{"description", r.summary}, {"content", content}}},
+        {"default",
+         {{"description", "error"},
+          {"content", {{"application/json", {{"schema", Ref("Error")}}}}}}}};
+    std::string method = r.method;
+    for (auto& c : method) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    paths[r.path][method] = std::move(op);
+  }
+  return Json{{"openapi", "3.0.3"},
+              {"info",
+               {{"title", "QuadLab API"},
+                {"version", version},
+                {"description",
+                 "Real-time quadrotor control lab: PID/ADRC (and SMC, PID, LADRC) sessions, "
+                 "Server-Sent Events, batch runs. SI units, radians. See docs/api.md."}}},
+              {"servers", Json::array({Json{{"url", "http://127.0.0.1:8080"}}})},
+              {"paths", std::move(paths)},
+              {"components", {{"schemas", Schemas()}}}};
+}
+
+}  // namespace quadlab

@@ -1,0 +1,542 @@
+#include "session.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace quadlab {
+
+// ---------------------------------------------------------------------------------------------
+// SSE hub
+
+std::string FormatSse(std::string_view event, std::string_view data, std::uint64_t id) {
+  std::string out;
+  out.reserve(data.size() + event.size() + 32);
+  out += "event: ";
+  out += event;
+  out += '\n';
+  if (id != 0) {
+    out += "id: ";
+    out += std::to_string(id);
+    out += '\n';
+  }
+  out += "data: ";
+  out += data;  // JSON without newlines (nlohmann's compact dump)
+  out += "\n\n";
+  return out;
+}
+
+void SseHub::PublishFrame(std::uint64_t seq, Message sse) {
+  {
+    std::lock_guard lk(m_);
+    frame_ = std::move(sse);
+    frame_seq_ = seq;
+  }
+  cv_.notify_all();
+}
+
+void SseHub::PublishEvent(Message sse) {
+  {
+    std::lock_guard lk(m_);
+    events_.emplace_back(++event_seq_, std::move(sse));
+    while (events_.size() > kMaxEvents) events_.pop_front();
+  }
+  cv_.notify_all();
+}
+
+SseHub::Cursor SseHub::NewCursor() const {
+  std::lock_guard lk(m_);
+  return Cursor{0, event_seq_};
+}
+
+bool SseHub::Wait(Cursor& c, std::chrono::milliseconds timeout, std::vector<Message>& out) {
+  std::unique_lock lk(m_);
+  cv_.wait_for(lk, timeout, [&] {
+    return closed_ || (frame_ && frame_seq_ != c.frame_seq) || event_seq_ != c.event_seq;
+  });
+  if (closed_) return false;
+  for (const auto& [s, msg] : events_)
+    if (s > c.event_seq) out.push_back(msg);
+  c.event_seq = event_seq_;
+  if (frame_ && frame_seq_ != c.frame_seq) {
+    out.push_back(frame_);
+    c.frame_seq = frame_seq_;
+  }
+  return true;
+}
+
+void SseHub::Close() {
+  {
+    std::lock_guard lk(m_);
+    closed_ = true;
+  }
+  cv_.notify_all();
+}
+
+bool SseHub::closed() const {
+  std::lock_guard lk(m_);
+  return closed_;
+}
+
+std::uint64_t SseHub::frame_seq() const {
+  std::lock_guard lk(m_);
+  return frame_seq_;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Helpers
+
+std::optional<ApiError> ApplyPatchRequest(Params& p, const ParamPatchRequest& req) {
+  Params copy = p;
+  std::vector<ParamError> errors = req.errors;
+  auto range = ApplyParamPatch(copy, req.values);
+  errors.insert(errors.end(), range.begin(), range.end());
+  if (!errors.empty()) return ParamErrorsToApiError(errors);
+  p = copy;
+  return std::nullopt;
+}
+
+Result<std::unique_ptr<Simulation>> BuildSimulation(const SimConfig& cfg,
+                                                    const ParamPatchRequest& params) {
+  std::unique_ptr<Simulation> sim;
+  try {
+    sim = std::make_unique<Simulation>(cfg);
+  } catch (const std::invalid_argument& e) {
+    return MakeError(422, "invalid", e.what());
+  }
+  if (!params.values.empty() || !params.errors.empty()) {
+    Params p = sim->params();
+    if (auto e = ApplyPatchRequest(p, params)) return *e;
+    sim = std::make_unique<Simulation>(cfg, p);  // controllers start from the patched values
+  }
+  return sim;
+}
+
+Json SessionInfoToJson(const SessionInfo& s) {
+  Json c = Json::array();
+  for (auto k : s.controllers) c.push_back(std::string(ControllerId(k)));
+  return Json{{"id", s.id},
+              {"scenario", s.scenario},
+              {"controllers", std::move(c)},
+              {"t", Num(s.t)},
+              {"status", std::string(StatusId(s.status))},
+              {"time_scale", Num(s.time_scale)},
+              {"seed", s.seed},
+              {"realtime", s.realtime},
+              {"streams", s.streams}};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Session
+
+Session::Session(std::string id, std::unique_ptr<Simulation> sim, const SessionSpec& spec,
+                 const SessionOptions& opt)
+    : id_(std::move(id)), opt_(opt), hub_(std::make_shared<SseHub>()), sim_(std::move(sim)) {
+  realtime_ = spec.realtime;
+  paused_ = !spec.realtime;
+  time_scale_ = spec.time_scale;
+  rtf_ = paused_ ? 0 : time_scale_;
+  ResetHistoryLocked();
+  PublishFrameLocked();
+}
+
+Session::~Session() { Stop(); }
+
+void Session::Start() {
+  std::lock_guard lk(m_);
+  if (thread_.joinable() || stop_) return;
+  thread_ = std::thread([this] { Run(); });
+}
+
+void Session::Stop() {
+  {
+    std::lock_guard lk(m_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable() && thread_.get_id() != std::this_thread::get_id()) thread_.join();
+  hub_->Close();
+}
+
+void Session::Run() {
+  using Clock = std::chrono::steady_clock;
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / std::max(1.0, opt_.frame_rate)));
+  auto last = Clock::now();
+  auto next = last + period;
+  std::unique_lock lk(m_);
+  while (!stop_) {
+    cv_.wait_until(lk, next, [&] { return stop_; });
+    if (stop_) break;
+    const auto now = Clock::now();
+    const double wall = std::chrono::duration<double>(now - last).count();
+    last = now;
+    next += period;
+    if (next <= now) next = now + period;  // missed ticks are skipped, not replayed
+    const bool running = !paused_ && !sim_->diverged();
+    std::int64_t n = 0;
+    if (running) {
+      // Catch-up is capped: after a long stall the sim skips ahead in wall time, it does not
+      // fast-forward through the backlog.
+      budget_ += std::min(wall, opt_.max_catchup) * time_scale_;
+      n = static_cast<std::int64_t>(std::floor(budget_ / sim_->dt() + 1e-9));
+      budget_ -= static_cast<double>(n) * sim_->dt();
+      AdvanceLocked(n);
+    } else {
+      budget_ = 0;
+    }
+    if (wall > 0 && running) {
+      // Measured real-time factor: sim seconds per wall second, smoothed over ~0.5 s.
+      const double inst = static_cast<double>(n) * sim_->dt() / wall;
+      const double a = 1 - std::exp(-wall / 0.5);
+      rtf_ += a * (inst - rtf_);
+    }
+    if (running || dirty_) PublishFrameLocked();
+  }
+}
+
+SessionStatus Session::StatusLocked() const {
+  if (sim_->diverged()) return SessionStatus::kDiverged;
+  return paused_ ? SessionStatus::kPaused : SessionStatus::kRunning;
+}
+
+void Session::AdvanceLocked(std::int64_t steps) {
+  for (std::int64_t k = 0; k < steps && !sim_->diverged(); ++k) {
+    if (sim_->Step()) RecordSamplesLocked();
+  }
+  if (sim_->diverged() && !was_diverged_) {
+    was_diverged_ = true;
+    rtf_ = 0;
+    dirty_ = true;
+    PublishStatusLocked("diverged");
+  }
+}
+
+void Session::RecordSamplesLocked() {
+  const std::size_t nv = sim_->vehicles().size();
+  for (std::size_t i = 0; i < nv; ++i) {
+    Sample s = sim_->MakeSample(i);
+    auto& p = pending_[i];
+    if (p.size() >= 4096) p.erase(p.begin(), p.begin() + 2048);  // bounded (long "step")
+    p.push_back(s);
+    auto& h = history_[i];
+    h.push_back(s);
+    while (h.size() > history_cap_) h.pop_front();
+  }
+}
+
+FrameMeta Session::MetaLocked() const {
+  FrameMeta m;
+  m.session = id_;
+  m.seq = seq_;
+  m.status = StatusLocked();
+  m.reason = sim_->divergence_reason();
+  m.time_scale = time_scale_;
+  m.rtf = StatusLocked() == SessionStatus::kRunning ? rtf_ : 0.0;
+  m.realtime = realtime_;
+  return m;
+}
+
+void Session::PublishFrameLocked() {
+  ++seq_;
+  // A frame carries at most the last 256 samples per vehicle (a long "step" is summarised;
+  // the full record is in the history).
+  constexpr std::size_t kMaxFrameSamples = 256;
+  for (auto& p : pending_)
+    if (p.size() > kMaxFrameSamples) p.erase(p.begin(), p.end() - kMaxFrameSamples);
+  const std::string data = EncodeFrame(*sim_, MetaLocked(), pending_);
+  hub_->PublishFrame(seq_, std::make_shared<const std::string>(FormatSse("frame", data, seq_)));
+  for (auto& p : pending_) p.clear();
+  dirty_ = false;
+}
+
+Json Session::StatusJsonLocked() const {
+  const SessionStatus st = StatusLocked();
+  return Json{{"session", id_},
+              {"status", std::string(StatusId(st))},
+              {"reason", sim_->diverged() ? Json(sim_->divergence_reason()) : Json(nullptr)},
+              {"t", Num(sim_->time())},
+              {"time_scale", Num(time_scale_)},
+              {"realtime", realtime_},
+              {"scenario", sim_->config().scenario},
+              {"seq", seq_}};
+}
+
+void Session::PublishStatusLocked(std::string_view why) {
+  Json j = StatusJsonLocked();
+  j["event"] = std::string(why);
+  hub_->PublishEvent(std::make_shared<const std::string>(FormatSse("status", j.dump())));
+}
+
+void Session::PublishParamsLocked() {
+  Json values = Json::object();
+  for (const auto& info : ParamTable()) values[info.key] = Num(GetParam(sim_->params(), info));
+  Json j = {{"session", id_}, {"values", std::move(values)}};
+  hub_->PublishEvent(std::make_shared<const std::string>(FormatSse("params", j.dump())));
+}
+
+void Session::ResetHistoryLocked() {
+  const std::size_t nv = sim_->vehicles().size();
+  pending_.assign(nv, {});
+  history_.assign(nv, {});
+  history_cap_ = static_cast<std::size_t>(
+      std::max(1.0, std::ceil(opt_.history_seconds / sim_->sample_period())));
+  budget_ = 0;
+  was_diverged_ = false;
+  dirty_ = true;
+  // The sample at t = 0, so that history and plots start at the start.
+  if (sim_->step_index() == 0) {
+    for (std::size_t i = 0; i < nv; ++i) {
+      Sample s = sim_->MakeSample(i);
+      pending_[i].push_back(s);
+      history_[i].push_back(s);
+    }
+  }
+}
+
+SessionInfo Session::Info() const {
+  std::lock_guard lk(m_);
+  SessionInfo s;
+  s.id = id_;
+  s.scenario = sim_->config().scenario;
+  s.controllers = sim_->config().controllers;
+  s.t = sim_->time();
+  s.status = StatusLocked();
+  s.time_scale = time_scale_;
+  s.seed = sim_->config().seed;
+  s.realtime = realtime_;
+  s.streams = streams.load();
+  return s;
+}
+
+double Session::Time() const {
+  std::lock_guard lk(m_);
+  return sim_->time();
+}
+
+std::string Session::Snapshot() const {
+  std::lock_guard lk(m_);
+  return EncodeFrame(*sim_, MetaLocked(), {});
+}
+
+Json Session::ParamsJson() const {
+  std::lock_guard lk(m_);
+  return ParamsToJson(sim_->params());
+}
+
+Result<Json> Session::PatchParams(const ParamPatchRequest& req) {
+  std::lock_guard lk(m_);
+  if (auto e = ApplyPatchRequest(sim_->params(), req)) return *e;
+  Json changed = Json::object();
+  for (const auto& [k, v] : req.values) {
+    if (const ParamInfo* info = FindParam(k)) changed[k] = Num(GetParam(sim_->params(), *info));
+  }
+  PublishParamsLocked();
+  dirty_ = true;
+  return Json{{"session", id_}, {"changed", std::move(changed)}};
+}
+
+Result<Json> Session::SetReference(const ReferencePatch& r) {
+  std::lock_guard lk(m_);
+  const Reference ref = ApplyReferencePatch(sim_->CurrentReference(), r);
+  ReferenceTrajectory traj;
+  traj.kind = ReferenceTrajectory::Kind::kSetpoint;
+  traj.x = ref.x;
+  traj.y = ref.y;
+  traj.z = ref.z;
+  traj.yaw = ref.yaw;
+  sim_->SetReference(traj);
+  dirty_ = true;
+  return Json{{"session", id_}, {"reference", ReferenceToJson(sim_->CurrentReference())}};
+}
+
+Json Session::DisturbancesJson() const {
+  std::lock_guard lk(m_);
+  return DisturbancesToJson(*sim_);
+}
+
+Result<std::uint64_t> Session::AddDisturbance(const DisturbanceSpec& s) {
+  std::lock_guard lk(m_);
+  if (sim_->disturbances().items().size() >= opt_.max_disturbances) {
+    return MakeError(503, "limit_reached",
+                     "at most " + std::to_string(opt_.max_disturbances) +
+                         " disturbances per session; clear some first");
+  }
+  const std::uint64_t id = sim_->disturbances().Add(s);
+  dirty_ = true;
+  return id;
+}
+
+bool Session::RemoveDisturbance(std::uint64_t id) {
+  std::lock_guard lk(m_);
+  const bool ok = sim_->disturbances().Remove(id);
+  if (ok) dirty_ = true;
+  return ok;
+}
+
+void Session::ClearDisturbances() {
+  std::lock_guard lk(m_);
+  sim_->disturbances().Clear();
+  dirty_ = true;
+}
+
+Result<Json> Session::Control(const ControlRequest& c) {
+  using A = ControlRequest::Action;
+  std::lock_guard lk(m_);
+  if ((c.action == A::kResume || c.action == A::kStep) && sim_->diverged()) {
+    return MakeError(409, "conflict",
+                     "session diverged (" + sim_->divergence_reason() + "); reset it first",
+                     "action");
+  }
+  if (c.action == A::kLoad) {
+    // Build first: a rejected load changes nothing.
+    SimConfig cfg = sim_->config();
+    const bool same_scenario = !c.scenario || *c.scenario == cfg.scenario;
+    if (c.scenario) cfg.scenario = *c.scenario;
+    if (c.controllers) cfg.controllers = *c.controllers;
+    if (c.seed) cfg.seed = *c.seed;
+    std::unique_ptr<Simulation> next;
+    try {
+      // Same scenario: keep the tuned parameters; a new scenario brings its own.
+      next = same_scenario ? std::make_unique<Simulation>(cfg, sim_->params())
+                           : std::make_unique<Simulation>(cfg);
+    } catch (const std::invalid_argument& e) {
+      return MakeError(422, "invalid", e.what());
+    }
+    sim_ = std::move(next);
+    ResetHistoryLocked();
+    PublishParamsLocked();
+  }
+  if (c.time_scale) time_scale_ = *c.time_scale;
+  switch (c.action) {
+    case A::kPause:
+      paused_ = true;
+      rtf_ = 0;
+      break;
+    case A::kResume:
+      if (paused_) {
+        paused_ = false;
+        budget_ = 0;
+        rtf_ = time_scale_;
+      }
+      break;
+    case A::kReset:
+      sim_->Reset();
+      ResetHistoryLocked();
+      if (!paused_) rtf_ = time_scale_;
+      break;
+    case A::kStep:
+      paused_ = true;
+      rtf_ = 0;
+      AdvanceLocked(c.steps);
+      break;
+    case A::kLoad:
+    case A::kNone:
+      break;
+  }
+  dirty_ = true;
+  const std::string why =
+      c.action == A::kNone ? std::string("time_scale") : std::string(ActionId(c.action));
+  PublishStatusLocked(why);
+  return StatusJsonLocked();
+}
+
+std::vector<SeriesResult> Session::History(double since, BatchMeta* meta) const {
+  std::lock_guard lk(m_);
+  std::vector<SeriesResult> out;
+  const auto& vs = sim_->vehicles();
+  for (std::size_t i = 0; i < vs.size() && i < history_.size(); ++i) {
+    SeriesResult r{vs[i].kind, {}, {}};
+    const auto& h = history_[i];
+    auto it = std::upper_bound(h.begin(), h.end(), since,
+                               [](double t, const Sample& s) { return t < s.t; });
+    r.samples.assign(it, h.end());
+    for (int a = 0; a < 6; ++a) r.metrics[a] = sim_->Metrics(i, a);
+    out.push_back(std::move(r));
+  }
+  if (meta) *meta = MetaOf(*sim_, sim_->time());
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// SessionManager
+
+SessionManager::SessionManager(SessionOptions opt, std::size_t max_sessions)
+    : opt_(std::move(opt)), max_sessions_(std::max<std::size_t>(1, max_sessions)) {}
+
+SessionManager::~SessionManager() { StopAll(); }
+
+void SessionManager::CreateDefault() {
+  SessionSpec spec;
+  spec.id = "default";
+  spec.scenario = "paper-4.1";
+  spec.controllers = {ControllerKind::kPidAdrc};
+  auto r = Create(spec);
+  if (!r) throw std::runtime_error("cannot create the default session: " + r.error().message);
+}
+
+Result<std::shared_ptr<Session>> SessionManager::Create(const SessionSpec& spec) {
+  SimConfig cfg;
+  cfg.scenario = spec.scenario;
+  cfg.controllers = spec.controllers;
+  cfg.seed = spec.seed;
+  auto sim = BuildSimulation(cfg, spec.params);
+  if (!sim) return sim.error();
+  std::lock_guard lk(m_);
+  if (sessions_.size() >= max_sessions_) {
+    return MakeError(503, "limit_reached",
+                     "at most " + std::to_string(max_sessions_) +
+                         " sessions; delete one first (DELETE /api/sessions/{id})");
+  }
+  std::string id = spec.id;
+  if (id.empty()) {
+    do id = "s" + std::to_string(next_id_++);
+    while (sessions_.count(id));
+  } else if (sessions_.count(id)) {
+    return MakeError(409, "conflict", "session '" + id + "' already exists", "id");
+  }
+  auto s = std::make_shared<Session>(id, std::move(sim.value()), spec, opt_);
+  s->Start();
+  sessions_[id] = s;
+  return s;
+}
+
+std::shared_ptr<Session> SessionManager::Find(const std::string& id) const {
+  std::lock_guard lk(m_);
+  auto it = sessions_.find(id);
+  return it == sessions_.end() ? nullptr : it->second;
+}
+
+std::vector<std::shared_ptr<Session>> SessionManager::List() const {
+  std::lock_guard lk(m_);
+  std::vector<std::shared_ptr<Session>> out;
+  for (const auto& [id, s] : sessions_) out.push_back(s);
+  return out;
+}
+
+std::optional<ApiError> SessionManager::Delete(const std::string& id) {
+  std::shared_ptr<Session> s;
+  {
+    std::lock_guard lk(m_);
+    auto it = sessions_.find(id);
+    if (it == sessions_.end())
+      return MakeError(404, "not_found", "no session '" + id.substr(0, 64) + "'", "id");
+    if (id == "default")
+      return MakeError(409, "conflict", "the default session cannot be deleted", "id");
+    s = it->second;
+    sessions_.erase(it);
+  }
+  s->Stop();
+  return std::nullopt;
+}
+
+void SessionManager::StopAll() {
+  std::vector<std::shared_ptr<Session>> all;
+  {
+    std::lock_guard lk(m_);
+    for (auto& [id, s] : sessions_) all.push_back(s);
+  }
+  for (auto& s : all) s->Stop();
+}
+
+}  // namespace quadlab

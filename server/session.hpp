@@ -1,0 +1,189 @@
+// Live sessions (DESIGN.md §8): one simulation thread per session, paced by a steady clock, and
+// the SSE hub that fans its frames out. No sockets here: the HTTP layer only reads the hub.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "codec.hpp"
+#include "sim.hpp"
+
+namespace quadlab {
+
+/// Latest frame plus a short log of params/status events, each preformatted once as an SSE
+/// message and shared by every client. A client that falls behind skips to the newest frame;
+/// the event log is bounded, so nothing queues without bound.
+class SseHub {
+ public:
+  struct Cursor {
+    std::uint64_t frame_seq{0};  // last frame sent (0: none yet)
+    std::uint64_t event_seq{0};  // last event sent
+  };
+  using Message = std::shared_ptr<const std::string>;
+
+  /// `sse` is the complete SSE message ("event: frame\nid: N\ndata: ...\n\n").
+  void PublishFrame(std::uint64_t seq, Message sse);
+  void PublishEvent(Message sse);
+  /// A cursor for a new client: the latest frame comes at once, older events never.
+  Cursor NewCursor() const;
+  /// Waits up to `timeout` for messages newer than `c`, appends them (events first, then the
+  /// latest frame) to `out` and advances `c`. Returns false once the hub is closed.
+  bool Wait(Cursor& c, std::chrono::milliseconds timeout, std::vector<Message>& out);
+  void Close();
+  bool closed() const;
+  std::uint64_t frame_seq() const;
+
+  static constexpr std::size_t kMaxEvents = 64;
+
+ private:
+  mutable std::mutex m_;
+  std::condition_variable cv_;
+  Message frame_;
+  std::uint64_t frame_seq_{0};
+  std::deque<std::pair<std::uint64_t, Message>> events_;
+  std::uint64_t event_seq_{0};
+  bool closed_{false};
+};
+
+/// Formats one SSE message: `event: <event>\n[id: <id>\n]data: <data>\n\n`.
+std::string FormatSse(std::string_view event, std::string_view data, std::uint64_t id = 0);
+
+struct SessionOptions {
+  double history_seconds{120};       // ring buffer length (sim time)
+  std::size_t max_disturbances{64};  // per session
+  double frame_rate{60};             // Hz
+  double max_catchup{0.25};          // wall seconds of lag made up at most; beyond: skipped
+  DecodeLimits limits{};
+};
+
+/// What a session answers for the list endpoint.
+struct SessionInfo {
+  std::string id, scenario;
+  std::vector<ControllerKind> controllers;
+  double t{0};
+  SessionStatus status{SessionStatus::kRunning};
+  double time_scale{1};
+  std::uint64_t seed{1};
+  bool realtime{true};
+  std::size_t streams{0};
+};
+
+/// One live simulation. Every public method is thread-safe; commands are applied under the
+/// session mutex, so always between two physics steps.
+class Session {
+ public:
+  /// `sim` is already built and validated (SessionManager::Create).
+  Session(std::string id, std::unique_ptr<Simulation> sim, const SessionSpec& spec,
+          const SessionOptions& opt);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  void Start();
+  /// Stops the thread and closes the hub (open streams end). Idempotent.
+  void Stop();
+
+  const std::string& id() const { return id_; }
+  std::shared_ptr<SseHub> hub() const { return hub_; }
+  SessionInfo Info() const;
+  double Time() const;
+
+  /// The latest frame (the snapshot), encoded fresh with the samples of no frame.
+  std::string Snapshot() const;
+  Json ParamsJson() const;
+  /// All or nothing; on success publishes `event: params` and returns the changed values.
+  Result<Json> PatchParams(const ParamPatchRequest& req);
+  Result<Json> SetReference(const ReferencePatch& r);
+  Json DisturbancesJson() const;
+  Result<std::uint64_t> AddDisturbance(const DisturbanceSpec& s);
+  bool RemoveDisturbance(std::uint64_t id);
+  void ClearDisturbances();
+  /// pause / resume / reset / step / load / time_scale. Returns the new status object.
+  Result<Json> Control(const ControlRequest& c);
+  /// Recorded samples with t > since, per vehicle, with current metrics; and the run's meta.
+  std::vector<SeriesResult> History(double since, BatchMeta* meta) const;
+
+  std::atomic<std::size_t> streams{0};  // open SSE streams (bookkeeping for the list)
+
+ private:
+  void Run();
+  // Everything below with m_ held.
+  SessionStatus StatusLocked() const;
+  void AdvanceLocked(std::int64_t steps);
+  void RecordSamplesLocked();
+  void PublishFrameLocked();
+  void PublishStatusLocked(std::string_view why);
+  void PublishParamsLocked();
+  void ResetHistoryLocked();
+  Json StatusJsonLocked() const;
+  FrameMeta MetaLocked() const;
+
+  const std::string id_;
+  const SessionOptions opt_;
+  std::shared_ptr<SseHub> hub_;
+
+  mutable std::mutex m_;
+  std::condition_variable cv_;
+  std::unique_ptr<Simulation> sim_;
+  bool paused_{false};
+  bool realtime_{true};
+  bool was_diverged_{false};
+  bool dirty_{true};  // something changed: publish a frame even when paused
+  double time_scale_{1};
+  double rtf_{0};
+  double budget_{0};  // sim seconds owed to the wall clock
+  std::uint64_t seq_{0};
+  std::vector<std::vector<Sample>> pending_;  // per vehicle, since the last frame
+  std::vector<std::deque<Sample>> history_;   // per vehicle ring buffer
+  std::size_t history_cap_{12000};
+
+  bool stop_{false};
+  std::thread thread_;
+};
+
+/// The sessions of one server, with their limits.
+class SessionManager {
+ public:
+  SessionManager(SessionOptions opt, std::size_t max_sessions);
+  ~SessionManager();
+
+  /// Creates `default` (paper-4.1, pid-adrc, real time) and starts it.
+  void CreateDefault();
+  Result<std::shared_ptr<Session>> Create(const SessionSpec& spec);
+  std::shared_ptr<Session> Find(const std::string& id) const;
+  std::vector<std::shared_ptr<Session>> List() const;
+  /// 404 unknown, 409 for `default`.
+  std::optional<ApiError> Delete(const std::string& id);
+  /// Stops every session (their streams end); used at shutdown.
+  void StopAll();
+  const SessionOptions& options() const { return opt_; }
+  std::size_t max_sessions() const { return max_sessions_; }
+
+ private:
+  const SessionOptions opt_;
+  const std::size_t max_sessions_;
+  mutable std::mutex m_;
+  std::map<std::string, std::shared_ptr<Session>> sessions_;
+  std::uint64_t next_id_{1};
+};
+
+Json SessionInfoToJson(const SessionInfo& s);
+
+/// Applies a decoded patch to `p` all or nothing: the decode errors and the table's range errors
+/// are merged into one 422 (nothing changed) or p is updated.
+std::optional<ApiError> ApplyPatchRequest(Params& p, const ParamPatchRequest& req);
+
+/// Builds a simulation from a config and a patch (422 on a bad config or patch).
+Result<std::unique_ptr<Simulation>> BuildSimulation(const SimConfig& cfg,
+                                                    const ParamPatchRequest& params);
+
+}  // namespace quadlab
