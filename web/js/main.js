@@ -61,7 +61,7 @@ $('btn-step').addEventListener('click', () => control({ action: 'step', steps: 1
 $('btn-reset').addEventListener('click', async () => {
   if (await control({ action: 'reset' }, 'Reset')) { plots.clear(); scene.clearTrails(); }
 });
-$('sel-timescale').addEventListener('change', (ev) => control({ action: 'time_scale', time_scale: Number(ev.target.value) }, 'Time scale'));
+$('sel-timescale').addEventListener('change', (ev) => control({ time_scale: Number(ev.target.value) }, 'Time scale'));
 $('sel-window').addEventListener('change', (ev) => plots.setWindow(Number(ev.target.value)));
 $('sel-axis').addEventListener('change', (ev) => plots.setAxis(ev.target.value));
 $('sel-vehicle').addEventListener('change', (ev) => plots.setAdrcVehicle(Number(ev.target.value)));

@@ -40,18 +40,18 @@ function axisOpts(scale, label, side = 3) {
  */
 const PLOTS = [
   {
-    id: 'position', title: 'Position vs reference', scales: [['m', 'm']],
+    id: 'position', title: 'Position vs reference', refHint: true, scales: [['m', 'm']],
     series: ({ vehicles }) => [
-      ...['x', 'y', 'z'].map((a) => ({ label: `${a} ref`, col: `${a}_ref`, veh: 0, color: AXIS_COLOR[a], dash: DASH_REF, width: 1, scale: 'm' })),
+      ...['x', 'y', 'z'].map((a) => ({ label: `${a} ref`, col: `${a}_ref`, veh: 0, color: AXIS_COLOR[a], dash: DASH_REF, width: 1, scale: 'm', ref: true })),
       ...vehicles.flatMap((v, i) => ['x', 'y', 'z'].map((a) => ({
         label: vehicles.length > 1 ? `${a} ${v.controller}` : a, col: a, veh: i, color: AXIS_COLOR[a],
         dash: i ? DASH_CMP : undefined, scale: 'm' }))),
     ],
   },
   {
-    id: 'attitude', title: 'Attitude vs reference', scales: [['deg', 'angle °']],
+    id: 'attitude', title: 'Attitude vs reference', refHint: true, scales: [['deg', 'angle °']],
     series: ({ vehicles }) => [
-      ...AXES3.map((a) => ({ label: `${SYM[a]} ref`, col: `${a}_ref`, veh: 0, color: AXIS_COLOR[a], dash: DASH_REF, width: 1, scale: 'deg' })),
+      ...AXES3.map((a) => ({ label: `${SYM[a]} ref`, col: `${a}_ref`, veh: 0, color: AXIS_COLOR[a], dash: DASH_REF, width: 1, scale: 'deg', ref: true })),
       ...vehicles.flatMap((v, i) => AXES3.map((a) => ({
         label: vehicles.length > 1 ? `${SYM[a]} ${v.controller}` : SYM[a], col: a, veh: i, color: AXIS_COLOR[a],
         dash: i ? DASH_CMP : undefined, scale: 'deg' }))),
@@ -165,7 +165,14 @@ export class Plots {
       png.title = `Save “${def.title}” as PNG`;
       png.setAttribute('aria-label', `Save plot ${def.title} as PNG`);
       png.addEventListener('click', () => this.savePng(def.id));
-      title.append(name, png);
+      title.append(name);
+      if (def.refHint) {
+        const hint = document.createElement('span');
+        hint.className = 'hint';
+        hint.textContent = '- - reference';
+        title.append(hint);
+      }
+      title.append(png);
       const body = document.createElement('div');
       body.className = 'plot-body';
       const empty = document.createElement('div');
@@ -192,6 +199,9 @@ export class Plots {
         }))],
       };
       const u = new uPlot(opts, [[], ...series.map(() => [])], body);
+      // References are drawn dashed and named in the title; their legend entries would crowd it.
+      const rows = u.root.querySelectorAll('.u-legend .u-series');
+      series.forEach((s, k) => { if (s.ref && rows[k + 1]) rows[k + 1].style.display = 'none'; });
       this.plots.push({ def, u, series, el, body, empty, hasData: false });
       this.resizeObs.observe(body);
     }
