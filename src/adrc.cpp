@@ -15,6 +15,12 @@ double Fal(double e, double alpha, double delta) {
   return std::pow(ae, alpha) * Sign(e);
 }
 
+double FalDiv(double e, double alpha, double delta, double div) {
+  const double ae = std::fabs(e);
+  if (delta > 0 && ae <= delta) return e / div;
+  return std::pow(ae, alpha) * Sign(e);
+}
+
 // Han 2009, Eq. 19: the branch-free discrete time-optimal control function.
 double Fhan(double x1, double x2, double r, double h0) {
   const double d = r * h0 * h0;
@@ -46,10 +52,27 @@ void ExtendedStateObserver::StepError(double e, double u, const EsoGains& g, dou
   z3 = z3n;
 }
 
+void ExtendedStateObserver::StepErrorDiv(double e, double u, const EsoGains& g, double h,
+                                         double div1, double div2) {
+  const double fe = FalDiv(e, g.alpha1, g.delta, div1);
+  const double fe1 = FalDiv(e, g.alpha2, g.delta, div2);
+  const double z1n = z1 + h * (z2 - g.beta1 * e);
+  const double z2n = z2 + h * (z3 - g.beta2 * fe + g.b0 * u);
+  const double z3n = z3 + h * (-g.beta3 * fe1);
+  z1 = z1n;
+  z2 = z2n;
+  z3 = z3n;
+}
+
 // Eq. 8 (first three lines).
 double Nlsef(double e1, double e2, double k1, double k2, double alpha3, double alpha4,
              double delta) {
   return k1 * Fal(e1, alpha3, delta) + k2 * Fal(e2, alpha4, delta);
+}
+
+double NlsefDiv(double e1, double e2, double k1, double k2, double alpha3, double alpha4,
+                double delta, double div3, double div4) {
+  return k1 * FalDiv(e1, alpha3, delta, div3) + k2 * FalDiv(e2, alpha4, delta, div4);
 }
 
 void LinearEso::StepError(double e, double u, double wo, double b0, double h) {

@@ -1,12 +1,36 @@
 // Active disturbance rejection control building blocks (Han 2009), paper §3.1.
 #pragma once
 
+#include <cmath>
+#include <limits>
+
 namespace quadlab {
 
 /// Eq. 7: fal(e, alpha, delta) = e / delta^(1-alpha) for |e| <= delta, |e|^alpha sign(e)
 /// beyond. Continuous at |e| = delta. delta <= 0 degenerates to |e|^alpha sign(e) (guarded: no
 /// division by zero).
 double Fal(double e, double alpha, double delta);
+
+/// Fal with the linear-zone divisor delta^(1-alpha) supplied by the caller: the same value as
+/// Fal(e, alpha, delta), bit for bit, when div == std::pow(delta, 1 - alpha). pow is the
+/// dearest operation of the ADRC step and that one depends on parameters only (FalDivisor).
+double FalDiv(double e, double alpha, double delta, double div);
+
+/// Memo of delta^(1-alpha) for the (alpha, delta) last asked for; recomputed only when a
+/// parameter changes, so live parameter patches take effect on the next step.
+struct FalDivisor {
+  double alpha{std::numeric_limits<double>::quiet_NaN()};
+  double delta{std::numeric_limits<double>::quiet_NaN()};
+  double div{1};
+  double Get(double a, double d) {
+    if (a != alpha || d != delta) {
+      alpha = a;
+      delta = d;
+      div = std::pow(d, 1.0 - a);
+    }
+    return div;
+  }
+};
 
 /// Han's time-optimal synthesis function fhan(x1, x2, r, h0), branch-free discrete form (Han
 /// 2009, Eq. 19). Drives x1 -> 0 with acceleration bounded by r, without overshoot.
@@ -37,10 +61,15 @@ struct ExtendedStateObserver {
   /// during the step.
   void StepError(double error, double u, const EsoGains& g, double h);
   void Step(double y, double u, const EsoGains& g, double h) { StepError(z1 - y, u, g, h); }
+  /// StepError with the fal divisors delta^(1-alpha1), delta^(1-alpha2) supplied (FalDivisor).
+  void StepErrorDiv(double error, double u, const EsoGains& g, double h, double div1, double div2);
 };
 
 /// Eq. 8: nonlinear state error feedback u0 = k1 fal(e1, a3, d) + k2 fal(e2, a4, d).
 double Nlsef(double e1, double e2, double k1, double k2, double alpha3, double alpha4, double delta);
+/// Nlsef with the fal divisors delta^(1-alpha3), delta^(1-alpha4) supplied (FalDivisor).
+double NlsefDiv(double e1, double e2, double k1, double k2, double alpha3, double alpha4,
+                double delta, double div3, double div4);
 
 /// Linear ESO of Gao 2003 (bandwidth parameterisation): beta = (3 wo, 3 wo^2, wo^3).
 struct LinearEso {

@@ -127,9 +127,14 @@ ControllerOutput PidAdrcController::Update(const Params& p, const State& s, cons
     TrackingDifferentiator& td = td_[i];
     ExtendedStateObserver& eso = eso_[i];
     td.StepError(diff(td.v1 - r[i]), a.r, std::max(a.h0, h), h);  // Han's discrete TD
-    eso.StepError(diff(eso.z1 - y[i]), u_prev_[i], a.eso, h);      // Eq. 6, last applied u
-    const double e1 = diff(td.v1 - eso.z1), e2 = td.v2 - eso.z2;   // Eq. 8
-    const double u0 = Nlsef(e1, e2, a.k1, a.k2, a.alpha3, a.alpha4, a.eso.delta);
+    // The fal divisors delta^(1-alpha) are memoised per axis (same values as Fal computes).
+    auto& fd = fal_div_[i];
+    const double dl = a.eso.delta;
+    eso.StepErrorDiv(diff(eso.z1 - y[i]), u_prev_[i], a.eso, h, fd[0].Get(a.eso.alpha1, dl),
+                     fd[1].Get(a.eso.alpha2, dl));                // Eq. 6, last applied u
+    const double e1 = diff(td.v1 - eso.z1), e2 = td.v2 - eso.z2;  // Eq. 8
+    const double u0 = NlsefDiv(e1, e2, a.k1, a.k2, a.alpha3, a.alpha4, dl, fd[2].Get(a.alpha3, dl),
+                               fd[3].Get(a.alpha4, dl));
     // Han's law (u0 - z3) / b0 by default; Eq. 8 as printed, u0 - z3 / b0, on request.
     const double ui = p.adrc_printed_law != 0 ? u0 - eso.z3 / a.eso.b0 : (u0 - eso.z3) / a.eso.b0;
     u[i] = Finite(ui);

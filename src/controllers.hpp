@@ -80,6 +80,9 @@ class PidAdrcController {
   std::array<TrackingDifferentiator, 3> td_{};
   std::array<ExtendedStateObserver, 3> eso_{};
   std::array<double, 3> u_prev_{};  // input applied during the last step, fed to the ESO
+  // delta^(1 - alpha_j) of the four fal calls of each axis (alpha1, alpha2 in the ESO, alpha3,
+  // alpha4 in the NLSEF): memoised, they depend on parameters only.
+  std::array<std::array<FalDivisor, 4>, 3> fal_div_{};
 };
 
 /// The paper's sliding-mode comparison, Eq. 16.
