@@ -2,6 +2,7 @@
 // writes the series as CSV or JSON and prints a metrics table.
 #include "cli_run.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -12,6 +13,7 @@
 
 #include "codec.hpp"
 #include "sim.hpp"
+#include "sweep_runner.hpp"
 
 namespace quadlab {
 
@@ -41,6 +43,14 @@ Runs a scenario headless, faster than real time, and prints a metrics table.
                          to standard error)
   --quiet                no metrics table
   --list                 list scenarios and controllers
+
+Sweeps and Monte Carlo (many runs on all cores; the output is JSON: per-run metrics, their
+percentiles, and percentile envelopes of x, y, z, roll, pitch, yaw):
+  --sweep KEY=V1,V2,...  one run per value (repeatable: the Cartesian product)
+  --seeds N              N runs per parameter set, seeds seed, seed+1, ...
+  --uncertainty SPEC     relative half-widths drawn per run, e.g.
+                         mass=0.1,inertia=0.2,drag=0.5,disturbance=0.2 (each in [0, 0.5])
+  --threads N            worker threads (default: all cores)
 Exit status: 0 ok, 1 the run diverged, 2 bad arguments.
 )";
 
@@ -108,6 +118,11 @@ int Run(const std::vector<std::string>& args) {
   bool quiet = false;
   std::vector<std::pair<std::string, double>> patch;
   std::vector<DisturbanceSpec> disturbances;
+  std::vector<ParamPatch> grid{ParamPatch{}};
+  std::size_t seeds = 0;
+  unsigned threads = 0;
+  UncertaintyRanges ranges;
+  bool sweep = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> std::string {
@@ -161,6 +176,44 @@ int Run(const std::vector<std::string>& args) {
       if (format != "csv" && format != "json") throw UsageError("--format must be csv or json");
     } else if (a == "--out") {
       out = value();
+    } else if (a == "--sweep") {
+      const std::string kv = value();
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos) throw UsageError("--sweep: expected KEY=V1,V2,...");
+      const std::string key = kv.substr(0, eq);
+      std::vector<ParamPatch> next;
+      for (const std::string& v : Split(kv.substr(eq + 1), ','))
+        for (ParamPatch p : grid) {
+          p.emplace_back(key, ParseNumber("--sweep " + key, v));
+          next.push_back(std::move(p));
+        }
+      if (next.empty()) throw UsageError("--sweep " + key + ": no values");
+      grid = std::move(next);
+      sweep = true;
+    } else if (a == "--seeds") {
+      const double n = ParseNumber(a, value());
+      if (n < 1 || n > 100000 || n != std::floor(n))
+        throw UsageError("--seeds must be an integer in [1, 100000]");
+      seeds = static_cast<std::size_t>(n);
+      sweep = true;
+    } else if (a == "--threads") {
+      const double n = ParseNumber(a, value());
+      if (n < 1 || n > 256 || n != std::floor(n))
+        throw UsageError("--threads must be an integer in [1, 256]");
+      threads = static_cast<unsigned>(n);
+    } else if (a == "--uncertainty") {
+      for (const std::string& kv : Split(value(), ',')) {
+        const auto eq = kv.find('=');
+        const std::string k = kv.substr(0, eq);
+        if (eq == std::string::npos) throw UsageError("--uncertainty: expected NAME=WIDTH");
+        const double w = ParseNumber("--uncertainty " + k, kv.substr(eq + 1));
+        if (k == "mass") ranges.mass = w;
+        else if (k == "inertia") ranges.inertia = w;
+        else if (k == "drag") ranges.drag = w;
+        else if (k == "disturbance") ranges.disturbance = w;
+        else throw UsageError("--uncertainty: unknown '" + k + "' (mass, inertia, drag, disturbance)");
+      }
+      sweep = true;
     } else if (a == "--quiet") {
       quiet = true;
     } else {
@@ -171,6 +224,65 @@ int Run(const std::vector<std::string>& args) {
   if (format.empty()) {
     const bool json_ext = out.size() > 5 && out.compare(out.size() - 5, 5, ".json") == 0;
     format = json_ext ? "json" : "csv";
+  }
+
+  if (sweep) {
+    if (format == "csv" && !out.empty() && out != "-" ) format = "json";
+    SweepSpec spec;
+    spec.config = cfg;
+    spec.duration = duration < 0 ? 0 : duration;
+    spec.params = patch;
+    spec.disturbances = disturbances;
+    if (grid.size() > 1 || !grid[0].empty()) spec.param_sets = grid;
+    spec.seeds = seeds;
+    spec.ranges = ranges;
+    if (spec.seeds == 0 && (ranges.mass > 0 || ranges.inertia > 0 || ranges.drag > 0 ||
+                            ranges.disturbance > 0))
+      throw UsageError("--uncertainty needs --seeds N");
+    if (SweepSize(spec) > 100000) throw UsageError("a sweep is limited to 100000 runs");
+    if (const std::string e = ValidateSweep(spec); !e.empty()) throw UsageError(e);
+    if (spec.duration == 0) spec.duration = FindScenario(cfg.scenario)->duration;
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto members = RunSweepParallel(spec, threads);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const Envelope env = ComputeEnvelope(spec, members);
+    const Json j = SweepToJson(spec, members, env);
+    std::FILE* table = stdout;
+    if (!out.empty()) {
+      const std::string text = j.dump();
+      if (out == "-") {
+        std::fwrite(text.data(), 1, text.size(), stdout);
+        table = stderr;
+      } else {
+        std::ofstream f(out, std::ios::binary);
+        f << text;
+        if (!f) {
+          std::fprintf(stderr, "quadlab run: cannot write '%s'\n", out.c_str());
+          return 2;
+        }
+      }
+    }
+    std::size_t diverged = 0;
+    for (const auto& m : members) diverged += !m.divergence.empty();
+    if (!quiet) {
+      std::fprintf(table, "sweep: %zu runs of %s, %g s each, in %.2f s wall (%.1f M steps/s); %zu diverged\n",
+                   members.size(), cfg.scenario.c_str(), spec.duration, wall,
+                   static_cast<double>(members.size()) * spec.duration / cfg.dt *
+                       static_cast<double>(cfg.controllers.size()) / wall / 1e6,
+                   diverged);
+      std::fprintf(table, "%-9s %-6s %-15s %6s %11s %11s %11s\n", "vehicle", "axis", "metric", "n",
+                   "p5", "p50", "p95");
+      for (const Json& row : j["summary"]) {
+        auto cell = [](const Json& v) { return v.is_number() ? Cell(v.get<double>()) : std::string("-"); };
+        std::fprintf(table, "%-9s %-6s %-15s %6zu %11s %11s %11s\n",
+                     row["controller"].get<std::string>().c_str(),
+                     row["axis"].get<std::string>().c_str(), row["metric"].get<std::string>().c_str(),
+                     row["n"].get<std::size_t>(), cell(row["p5"]).c_str(), cell(row["p50"]).c_str(),
+                     cell(row["p95"]).c_str());
+      }
+    }
+    return 0;
   }
 
   std::unique_ptr<Simulation> sim;

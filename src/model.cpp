@@ -22,7 +22,9 @@ double At(const Disturbance& d, Channel c) { return At(const_cast<Disturbance&>(
 
 // Eq. 1, with (docs/model.md §1): l*K4, l*K5 for the paper's "IK4", "IK5"; cos(phi)cos(theta)
 // in the z equation unless literal_z; the commanded angular accelerations U2..U4 become torques
-// through the nominal inertia Iin and act through the true one Ii = Iin (1 + dI).
+// through the nominal inertia Iin and act through the true one Ii = Iin (1 + dI); likewise U1
+// is a thrust through the nominal mass acting on the true mass m (1 + dm), and the true drag
+// coefficients are Ki (1 + dK). With dI = dm = dK = 0 this is exactly the paper's Eq. 1.
 State Derivative(const PlantParams& pp, const State& s, const Input& u, const Disturbance& d) {
   const double sphi = std::sin(s.roll), cphi = std::cos(s.roll);
   const double sth = std::sin(s.pitch), cth = std::cos(s.pitch);
@@ -30,19 +32,23 @@ State Derivative(const PlantParams& pp, const State& s, const Input& u, const Di
   const double zf = cphi * (pp.literal_z != 0 ? cpsi : cth);
   const double k = 1.0 + pp.dI;  // true / nominal inertia
   const double I1 = pp.I1 * k, I2 = pp.I2 * k, I3 = pp.I3 * k;
+  const double km = 1.0 + pp.dm;  // true / nominal mass
+  const double m = pp.m * km;
+  const double kK = 1.0 + pp.dK;  // true / nominal drag
+  const double u1 = u.u1 / km;
   State ds;
   ds.x = s.vx;
   ds.y = s.vy;
   ds.z = s.vz;
-  ds.vx = u.u1 * (cpsi * sth * cphi + spsi * sphi) - pp.K1 * s.vx / pp.m + d.x;
-  ds.vy = u.u1 * (spsi * sth * cphi - cpsi * sphi) - pp.K2 * s.vy / pp.m + d.y;
-  ds.vz = u.u1 * zf - pp.g - pp.K3 * s.vz / pp.m + d.z;
+  ds.vx = u1 * (cpsi * sth * cphi + spsi * sphi) - kK * pp.K1 * s.vx / m + d.x;
+  ds.vy = u1 * (spsi * sth * cphi - cpsi * sphi) - kK * pp.K2 * s.vy / m + d.y;
+  ds.vz = u1 * zf - pp.g - kK * pp.K3 * s.vz / m + d.z;
   ds.roll = s.p;
   ds.pitch = s.q;
   ds.yaw = s.r;
-  ds.p = u.u2 / k - pp.l * pp.K5 * s.p / I2 + d.roll;
-  ds.q = u.u3 / k - pp.l * pp.K4 * s.q / I1 + d.pitch;
-  ds.r = u.u4 / k - pp.K6 * s.r / I3 + d.yaw;
+  ds.p = u.u2 / k - kK * pp.l * pp.K5 * s.p / I2 + d.roll;
+  ds.q = u.u3 / k - kK * pp.l * pp.K4 * s.q / I1 + d.pitch;
+  ds.r = u.u4 / k - kK * pp.K6 * s.r / I3 + d.yaw;
   return ds;
 }
 

@@ -42,6 +42,8 @@ struct PlantParams {
   double K4{0.012}, K5{0.012}, K6{0.012};  // rotational drag coefficients
   double I1{1.25}, I2{1.25}, I3{2.5};      // nominal moments of inertia (kg m^2)
   double dI{0.0};     // relative inertia error of the true plant: Ii = Iin (1 + dI)
+  double dm{0.0};     // relative mass error of the true plant: m_true = m (1 + dm)
+  double dK{0.0};     // relative drag error of the true plant: Ki_true = Ki (1 + dK)
   double literal_z{0};  // 1: the paper's literal cos(phi)cos(psi) in the z equation; 0: cos(phi)cos(theta)
   double rotor_limits{0};  // 1: saturate through the X-frame rotor allocation
   double f_max{15.0};      // maximum thrust of one rotor (N), used when rotor_limits = 1

@@ -113,6 +113,11 @@ std::vector<ParamInfo> Build() {
   Add(v, "plant.dI", pl, "inertia error dI", "", -0.5, 1, 0.01, 0,
       "True inertia = nominal x (1 + dI): the model uncertainty of paper §4.2 (0.05).",
       QL_REF(plant.dI));
+  Add(v, "plant.dm", pl, "mass error dm", "", -0.5, 1, 0.01, 0,
+      "True mass = m x (1 + dm); the controllers know m (Monte Carlo uncertainty).",
+      QL_REF(plant.dm));
+  Add(v, "plant.dK", pl, "drag error dK", "", -0.9, 10, 0.01, 0,
+      "True drag coefficients = Ki x (1 + dK); the controllers know Ki.", QL_REF(plant.dK));
   Add(v, "plant.literal_z", pl, "paper's cos(phi)cos(psi)", "", 0, 1, 1, 0,
       "1: z equation with the paper's literal cos(phi)cos(psi) (plant and controllers); 0: "
       "cos(phi)cos(theta).",
@@ -136,7 +141,7 @@ std::vector<ParamInfo> Build() {
                                              QL_REF(pid.z.i_limit)};
     static double& (*const iz[])(Params&) = {QL_REF(pid.x.i_zone), QL_REF(pid.y.i_zone),
                                              QL_REF(pid.z.i_zone)};
-    const double dkp[] = {0.8, 0.8, 2.0}, dki[] = {0.05, 0.05, 0.3}, dkd[] = {1.6, 1.6, 3.0},
+    const double dkp[] = {0.6, 0.6, 2.0}, dki[] = {0.05, 0.05, 0.3}, dkd[] = {1.4, 1.4, 3.0},
                  dil[] = {0.5, 0.5, 1.0}, diz[] = {0.5, 0.5, 0.5};
     Add(v, k + "kp", g, "kp", "1/s^2", 0, 20, 0.01, dkp[i],
         "Proportional gain, Eq. 11-12 (not given in the paper).", kp[i]);

@@ -23,8 +23,8 @@ struct PidGains {
 
 /// Outer position loop, paper Eq. 11-13 (gains not given in the paper: docs/model.md).
 struct OuterLoopParams {
-  PidGains x{0.8, 0.05, 1.6, 0.5, 0.5};
-  PidGains y{0.8, 0.05, 1.6, 0.5, 0.5};
+  PidGains x{0.6, 0.05, 1.4, 0.5, 0.5};
+  PidGains y{0.6, 0.05, 1.4, 0.5, 0.5};
   PidGains z{2.0, 0.3, 3.0, 1.0, 0.5};
   double tilt_max{0.5236};  // clamp on desired roll and pitch (rad), 30 deg
   double u1_max{30.0};      // clamp on U1 (m/s^2)

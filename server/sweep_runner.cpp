@@ -1,0 +1,138 @@
+#include "sweep_runner.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+namespace quadlab {
+
+std::vector<SweepMember> RunSweepParallel(const SweepSpec& spec, unsigned threads) {
+  const std::size_t n = SweepSize(spec);
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = static_cast<unsigned>(std::min<std::size_t>(threads, n));
+  std::vector<SweepMember> out(n);
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mu;
+  auto work = [&] {
+    for (std::size_t i = next++; i < n; i = next++) {
+      try {
+        out[i] = RunSweepMember(spec, i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mu);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  return out;
+}
+
+namespace {
+
+double Percentile(std::vector<double>& v, double p) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const double pos = p / 100.0 * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+}  // namespace
+
+Json SweepToJson(const SweepSpec& spec, const std::vector<SweepMember>& members,
+                 const Envelope& env) {
+  Json j;
+  j["scenario"] = spec.config.scenario;
+  j["duration"] = Num(spec.duration);
+  j["size"] = members.size();
+  Json controllers = Json::array();
+  for (ControllerKind k : spec.config.controllers) controllers.push_back(ControllerId(k));
+  j["controllers"] = controllers;
+
+  Json ms = Json::array();
+  for (const SweepMember& m : members) {
+    Json jm;
+    jm["index"] = m.index;
+    jm["set"] = m.set;
+    jm["seed"] = m.seed;
+    Json drawn = Json::object();
+    for (const auto& [k, v] : m.drawn) drawn[k] = Num(v);
+    jm["drawn"] = drawn;
+    jm["status"] = m.divergence.empty() ? "ok" : "diverged";
+    jm["reason"] = m.divergence.empty() ? Json(nullptr) : Json(m.divergence);
+    Json per = Json::array();
+    for (std::size_t v = 0; v < m.metrics.size(); ++v)
+      per.push_back({{"controller", ControllerId(spec.config.controllers[v])},
+                     {"metrics", MetricsToJson(m.metrics[v])}});
+    jm["vehicles"] = per;
+    ms.push_back(std::move(jm));
+  }
+  j["members"] = std::move(ms);
+
+  // Distribution of the main metrics over the members.
+  Json summary = Json::array();
+  const char* names[] = {"settling_time", "overshoot", "iae", "peak_deviation", "recovery_time"};
+  for (std::size_t v = 0; v < spec.config.controllers.size(); ++v)
+    for (int a = 0; a < 6; ++a)
+      for (const char* name : names) {
+        std::vector<double> vals;
+        for (const SweepMember& m : members) {
+          const AxisMetrics& am = m.metrics[v][a];
+          const double x = std::string_view(name) == "settling_time"    ? am.settling_time
+                           : std::string_view(name) == "overshoot"      ? am.overshoot
+                           : std::string_view(name) == "iae"            ? am.iae
+                           : std::string_view(name) == "peak_deviation" ? am.peak_deviation
+                                                                        : am.recovery_time;
+          if (std::isfinite(x)) vals.push_back(x);
+        }
+        if (vals.empty()) continue;
+        double mean = 0;
+        for (double x : vals) mean += x;
+        mean /= static_cast<double>(vals.size());
+        const std::size_t count = vals.size();
+        summary.push_back({{"controller", ControllerId(spec.config.controllers[v])},
+                           {"axis", kAxisNames[a]},
+                           {"metric", name},
+                           {"n", count},
+                           {"mean", Num(mean)},
+                           {"p5", Num(Percentile(vals, 5))},
+                           {"p50", Num(Percentile(vals, 50))},
+                           {"p95", Num(Percentile(vals, 95))}});
+      }
+  j["summary"] = std::move(summary);
+
+  Json e;
+  Json t = Json::array();
+  for (double x : env.t) t.push_back(Num(x));
+  e["t"] = std::move(t);
+  e["percentiles"] = kEnvelopePercentiles;
+  Json vehicles = Json::array();
+  for (std::size_t v = 0; v < env.bands.size(); ++v) {
+    Json cols = Json::object();
+    for (std::size_t c = 0; c < spec.envelope_columns.size(); ++c) {
+      Json bands = Json::object();
+      for (std::size_t p = 0; p < 5; ++p) {
+        Json series = Json::array();
+        for (double x : env.bands[v][c][p]) series.push_back(Num(x));
+        bands["p" + std::to_string(static_cast<int>(kEnvelopePercentiles[p]))] = std::move(series);
+      }
+      cols[spec.envelope_columns[c]] = std::move(bands);
+    }
+    vehicles.push_back({{"controller", ControllerId(spec.config.controllers[v])},
+                        {"columns", std::move(cols)}});
+  }
+  e["vehicles"] = std::move(vehicles);
+  j["envelope"] = std::move(e);
+  return j;
+}
+
+}  // namespace quadlab

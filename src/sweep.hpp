@@ -1,0 +1,72 @@
+// Parameter sweeps and Monte Carlo runs (issue 6): many independent batch runs of one scenario,
+// per-run metrics and percentile envelopes of the trajectories. Pure and deterministic: member i
+// depends only on the spec and i, so members can run on any thread in any order (the threads
+// live in server/).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "disturbances.hpp"
+#include "metrics.hpp"
+#include "sim.hpp"
+
+namespace quadlab {
+
+using ParamPatch = std::vector<std::pair<std::string, double>>;
+
+/// Relative half-widths of uniform uncertainty, drawn per Monte Carlo member: true mass, inertia
+/// and drag = nominal x (1 + U(-w, w)) on top of the scenario's dm, dI, dK; every disturbance
+/// magnitude x (1 + U(-w, w)).
+struct UncertaintyRanges {
+  double mass{0}, inertia{0}, drag{0}, disturbance{0};
+};
+
+struct SweepSpec {
+  SimConfig config;                        // scenario, controllers, base seed, dt, sample period
+  double duration{0};                      // s; 0: the scenario's
+  ParamPatch params;                       // applied to every member
+  std::vector<DisturbanceSpec> disturbances;  // added to the scenario's
+  std::vector<ParamPatch> param_sets;      // grid: one member per set (after `params`)
+  std::size_t seeds{0};                    // Monte Carlo: members per parameter set
+  UncertaintyRanges ranges;
+  double envelope_period{0.1};             // s, a multiple of the sample period
+  std::vector<std::string> envelope_columns{"x", "y", "z", "roll", "pitch", "yaw"};
+};
+
+/// Number of members: max(1, |param_sets|) x max(1, seeds).
+std::size_t SweepSize(const SweepSpec& s);
+/// Empty if every member can be built (scenario, controllers, every parameter set, columns,
+/// periods); else the first problem.
+std::string ValidateSweep(const SweepSpec& s);
+
+struct SweepMember {
+  std::size_t index{0};
+  std::size_t set{0};        // index into param_sets (0 if none)
+  std::uint64_t seed{0};     // seed of this member's random disturbances and draws
+  ParamPatch drawn;          // the uncertainty drawn for this member (plant.dm, ...)
+  std::vector<std::array<AxisMetrics, 6>> metrics;  // per vehicle
+  std::string divergence;    // empty if the run did not diverge
+  /// [vehicle][column][k]: envelope columns sampled every envelope_period (NaN after a
+  /// divergence).
+  std::vector<std::vector<std::vector<double>>> traces;
+};
+
+/// Runs member `index` (0 <= index < SweepSize). Throws std::invalid_argument if the spec does
+/// not validate.
+SweepMember RunSweepMember(const SweepSpec& s, std::size_t index);
+
+struct Envelope {
+  std::vector<double> t;
+  /// [vehicle][column] -> {p5, p25, p50, p75, p95}, each a series over t.
+  std::vector<std::vector<std::array<std::vector<double>, 5>>> bands;
+};
+inline constexpr std::array<double, 5> kEnvelopePercentiles = {5, 25, 50, 75, 95};
+
+/// Percentile envelopes over all members (NaN samples of diverged members are ignored).
+Envelope ComputeEnvelope(const SweepSpec& s, const std::vector<SweepMember>& members);
+
+}  // namespace quadlab
