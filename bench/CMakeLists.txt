@@ -20,3 +20,7 @@ add_executable(baseline_equivalence_test ${CMAKE_CURRENT_SOURCE_DIR}/baseline_eq
 target_link_libraries(baseline_equivalence_test PRIVATE quadlab_core quadlab_baseline_c
                                                         GTest::gtest_main)
 gtest_discover_tests(baseline_equivalence_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)
+
+# N steps of one vehicle, for callgrind instruction counts (bench/callgrind_step.sh).
+add_executable(step_profile ${CMAKE_CURRENT_SOURCE_DIR}/step_profile.cpp)
+target_link_libraries(step_profile PRIVATE quadlab_core quadlab_baseline_c)

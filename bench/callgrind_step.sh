@@ -1,22 +1,28 @@
 #!/bin/sh
-# Repeatable instruction counts per closed-loop step (paper 4.1, 20 000 steps), C++ vs the C
-# baseline, from valgrind's callgrind on the equivalence test. Usage: bench/callgrind_step.sh [build-dir]
+# Repeatable instruction counts per step from valgrind's callgrind (wall-clock numbers on this
+# shared machine are noisy). Each figure is (Ir of N = 20000 steps - Ir of N = 0) / 20000, so
+# start-up is excluded. Usage: bench/callgrind_step.sh [build-dir]
 set -eu
 B=${1:-build-bench}
-T=$B/bench/baseline_equivalence_test
-OUT=$(mktemp)
-valgrind --tool=callgrind --callgrind-out-file="$OUT" "$T" >/dev/null 2>&1
-callgrind_annotate --inclusive=yes "$OUT" 2>/dev/null | awk '
-  function n(s) { gsub(",", "", s); return s + 0 }
-  /:qlc_step / { c = n($1) }
-  /quadlab::Simulation::Step\(\)/ { sim = n($1) }
-  /quadlab::AnyController::Update\(/ { ctl += n($1) }
-  /quadlab::Rk4Step\(quadlab::PlantParams const&, quadlab::State const&, quadlab::Input const&/ { rk = n($1) }
-  END {
-    # the C loop runs in both tests (40 000 steps); Simulation and the bare step 20 000 each;
-    # AnyController::Update is called in both C++ tests.
-    printf "C baseline      %6.0f instructions/step\n", c / 40000
-    printf "C++ bare step   %6.0f instructions/step (controller %.0f, called inline by Simulation: see below)\n", (ctl / 2 + rk) / 20000, ctl / 40000
-    printf "Simulation::Step %6.0f instructions/step (one vehicle, paper 4.1)\n", sim / 20000
-  }'
-rm -f "$OUT"
+P=$B/bench/step_profile
+ir() {
+  out=$(mktemp)
+  valgrind --tool=callgrind --callgrind-out-file="$out" "$P" "$@" >/dev/null 2>&1
+  callgrind_annotate "$out" 2>/dev/null | awk '/PROGRAM TOTALS/ { gsub(",", "", $1); print $1 }'
+  rm -f "$out"
+}
+per_step() {
+  a=$(ir "$1" "$2" "$3" 0)
+  b=$(ir "$1" "$2" "$3" 20000)
+  echo $(( (b - a) / 20000 ))
+}
+printf "%-10s %-10s %-9s %s\n" mode scenario ctrl "instructions/step"
+printf "%-10s %-10s %-9s %s\n" c paper-4.1 pid-adrc "$(per_step c paper-4.1 pid-adrc)"
+for c in pid-adrc smc pid ladrc; do
+  printf "%-10s %-10s %-9s %s\n" bare paper-4.1 $c "$(per_step bare paper-4.1 $c)"
+done
+for s in paper-4.1 paper-4.2; do
+  for c in pid-adrc smc pid ladrc; do
+    printf "%-10s %-10s %-9s %s\n" sim $s $c "$(per_step sim $s $c)"
+  done
+done

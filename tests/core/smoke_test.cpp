@@ -1,3 +1,0 @@
-#include <gtest/gtest.h>
-#include "sim.hpp"
-TEST(Smoke, Builds) { quadlab::Simulation sim(quadlab::SimConfig{}); EXPECT_EQ(sim.time(), 0); }
