@@ -1,8 +1,37 @@
 #!/usr/bin/env bash
-# Installs what is missing (including Chromium for the browser tests), builds, and runs every
-# test through ctest: core unit tests, server integration tests, browser tests.
+# Installs what is missing (including Chromium and clang for the browser tests and the fuzzer),
+# builds, and runs every test through ctest:
+#   1. Release build: core unit tests, server integration tests, browser tests (build/)
+#   2. the core and server tests again under AddressSanitizer + UndefinedBehaviorSanitizer
+#      (build-asan/), the server tests under ThreadSanitizer (build-tsan/)
+#   3. a bounded 30 s libFuzzer run over the request decoders (build-fuzz/, clang)
+# QUADLAB_TEST_FAST=1 runs step 1 only.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/scripts/setup.sh" --test
 cd "$ROOT"
-ctest --test-dir build --output-on-failure --timeout 600
+status=0
+ctest --test-dir build --output-on-failure --timeout 600 || status=1
+
+if [[ "${QUADLAB_TEST_FAST:-0}" != 1 ]]; then
+  echo "== AddressSanitizer + UndefinedBehaviorSanitizer: core and server tests"
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADLAB_SANITIZE=ON \
+        -DQUADLAB_BENCH=OFF >/dev/null
+  cmake --build build-asan -j2 --target core_tests server_tests
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ctest --test-dir build-asan -L '^(core|server)$' --output-on-failure --timeout 600 || status=1
+
+  echo "== ThreadSanitizer: server tests"
+  cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADLAB_TSAN=ON \
+        -DQUADLAB_BENCH=OFF >/dev/null
+  cmake --build build-tsan -j2 --target server_tests
+  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+    ctest --test-dir build-tsan -L '^server$' --output-on-failure --timeout 900 || status=1
+
+  echo "== libFuzzer: request decoders, 30 s"
+  CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+        -DQUADLAB_FUZZ=ON -DQUADLAB_BENCH=OFF >/dev/null
+  cmake --build build-fuzz -j2 --target decode_fuzz
+  ctest --test-dir build-fuzz -L '^fuzz$' --output-on-failure || status=1
+fi
+exit $status

@@ -24,3 +24,21 @@ if(NODE_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.mjs)
                    --artifacts ${CMAKE_BINARY_DIR}/artifacts)
   set_tests_properties(browser PROPERTIES LABELS browser TIMEOUT 300)
 endif()
+
+# libFuzzer target over the request decoders (clang only): configure a separate build with
+#   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DQUADLAB_FUZZ=ON
+# and run `build-fuzz/tests/decode_fuzz build-fuzz/corpus tests/fuzz/corpus` (docs/security.md).
+# ctest runs it for a bounded 30 s (new inputs go to the build tree, not the source tree).
+if(QUADLAB_FUZZ)
+  add_executable(decode_fuzz fuzz/decode_fuzz.cpp ${CMAKE_SOURCE_DIR}/server/codec.cpp
+                             ${QUADLAB_CORE_SOURCES})
+  target_include_directories(decode_fuzz PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/server)
+  target_link_libraries(decode_fuzz PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
+  target_compile_options(decode_fuzz PRIVATE -fsanitize=fuzzer,address,undefined -g)
+  target_link_options(decode_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/corpus)
+  add_test(NAME fuzz_decoders
+           COMMAND decode_fuzz -max_total_time=30 -rss_limit_mb=2048 -timeout=10
+                   ${CMAKE_BINARY_DIR}/corpus ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus)
+  set_tests_properties(fuzz_decoders PROPERTIES LABELS fuzz TIMEOUT 120)
+endif()
