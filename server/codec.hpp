@@ -22,7 +22,7 @@
 
 namespace quadlab {
 
-using Json = nlohmann::json;
+using Json = nlohmann::ordered_json;
 
 // ---------------------------------------------------------------------------------------------
 // Errors and results

@@ -1,0 +1,358 @@
+// httplib.h is included here only; no Eigen in this translation unit (NOTES-deps: <resolv.h>).
+#include "http_server.hpp"
+
+#include <httplib.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <regex>
+#include <thread>
+
+namespace quadlab {
+
+namespace {
+
+std::string Lower(std::string s) {
+  for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+bool IsIpLiteral(const std::string& h) {
+  if (h.empty()) return false;
+  if (h.front() == '[') return h.back() == ']';
+  return std::all_of(h.begin(), h.end(), [](char c) { return (c >= '0' && c <= '9') || c == '.'; });
+}
+
+void SendError(httplib::Response& res, const ApiError& e) {
+  res.status = e.status;
+  res.set_content(EncodeError(e), "application/json");
+}
+
+std::string_view DefaultCode(int status) {
+  switch (status) {
+    case 400:
+      return "bad_request";
+    case 404:
+      return "not_found";
+    case 405:
+      return "method_not_allowed";
+    case 408:
+      return "timeout";
+    case 411:
+      return "length_required";
+    case 413:
+      return "payload_too_large";
+    case 414:
+      return "uri_too_long";
+    case 415:
+      return "unsupported_media_type";
+    case 416:
+      return "bad_request";
+    case 421:
+      return "misdirected_request";
+    case 503:
+      return "limit_reached";
+    default:
+      return status >= 500 ? "internal" : "bad_request";
+  }
+}
+
+}  // namespace
+
+struct HttpServer::Impl {
+  ServerOptions opt;
+  SessionManager sessions;
+  Api api;
+  httplib::Server svr;
+  std::thread listener;
+  std::atomic<bool> stopping{false};
+  std::atomic<bool> stopped{false};
+  int port{-1};
+  std::vector<std::pair<std::string, std::regex>> route_patterns;  // method, regex
+
+  static SessionOptions WithLimits(const ServerOptions& o) { return o.session; }
+
+  explicit Impl(ServerOptions o)
+      : opt(std::move(o)),
+        sessions(WithLimits(opt), opt.max_sessions),
+        api(sessions, ApiOptions{opt.max_concurrent_batches, QUADLAB_VERSION, opt.max_streams}) {}
+
+  void Setup();
+  void ServeEvents(const httplib::Request& req, httplib::Response& res);
+};
+
+bool HttpServer::HostAllowed(const std::string& host_header, const ServerOptions& opt, int port) {
+  if (host_header.empty() || host_header.size() > 255) return false;
+  std::string host = Lower(host_header), port_text;
+  if (host.front() == '[') {
+    const auto close = host.find(']');
+    if (close == std::string::npos) return false;
+    if (close + 1 < host.size()) {
+      if (host[close + 1] != ':') return false;
+      port_text = host.substr(close + 2);
+    }
+    host = host.substr(0, close + 1);
+  } else if (const auto colon = host.find(':'); colon != std::string::npos) {
+    port_text = host.substr(colon + 1);
+    host = host.substr(0, colon);
+  }
+  if (!port_text.empty() && port_text != std::to_string(port)) return false;
+  if (host == "localhost" || host == "127.0.0.1" || host == "[::1]") return true;
+  const std::string bind = Lower(opt.bind);
+  if (host == bind || host == "[" + bind + "]") return true;
+  for (const auto& a : opt.allowed_hosts)
+    if (host == Lower(a)) return true;
+  // Bound to every interface: any IP literal is fine (DNS rebinding needs a host name).
+  if ((bind == "0.0.0.0" || bind == "::") && IsIpLiteral(host)) return true;
+  return false;
+}
+
+void HttpServer::Impl::ServeEvents(const httplib::Request& req, httplib::Response& res) {
+  auto session = sessions.Find(req.matches[1].str());
+  if (!session) {
+    SendError(res, MakeError(404, "not_found", "no session '" + req.matches[1].str() + "'", "id"));
+    return;
+  }
+  if (stopping) {
+    SendError(res, MakeError(503, "limit_reached", "the server is shutting down"));
+    return;
+  }
+  if (++api.open_streams > opt.max_streams) {
+    --api.open_streams;
+    SendError(res, MakeError(503, "limit_reached",
+                             "at most " + std::to_string(opt.max_streams) +
+                                 " open event streams; close one (one EventSource per page)"));
+    return;
+  }
+  ++session->streams;
+  struct StreamState {
+    std::shared_ptr<SseHub> hub;
+    SseHub::Cursor cursor;
+    bool first{true};
+    std::vector<SseHub::Message> msgs;
+  };
+  auto st = std::make_shared<StreamState>();
+  st->hub = session->hub();
+  st->cursor = st->hub->NewCursor();
+  const int heartbeat = std::max(50, opt.heartbeat_ms);
+  const int retry = opt.retry_ms;
+  res.set_header("Cache-Control", "no-cache");
+  res.set_header("X-Accel-Buffering", "no");
+  // Exactly "text/event-stream": with a charset httplib may compress and never flush.
+  res.set_chunked_content_provider(
+      "text/event-stream",
+      [this, st, heartbeat, retry](std::size_t, httplib::DataSink& sink) {
+        if (st->first) {
+          st->first = false;
+          const std::string hello = "retry: " + std::to_string(retry) + "\n: quadlab\n\n";
+          if (!sink.write(hello.data(), hello.size())) return false;
+        }
+        st->msgs.clear();
+        if (stopping ||
+            !st->hub->Wait(st->cursor, std::chrono::milliseconds(heartbeat), st->msgs)) {
+          sink.done();  // session deleted or server stopping: end the stream
+          return true;
+        }
+        if (st->msgs.empty()) return sink.write(": hb\n\n", 6);
+        for (const auto& m : st->msgs)
+          if (!sink.write(m->data(), m->size())) return false;  // client gone
+        return true;
+      },
+      [this, session](bool) {
+        --api.open_streams;
+        --session->streams;
+      });
+}
+
+void HttpServer::Impl::Setup() {
+  const std::size_t threads = opt.threads ? opt.threads : opt.max_streams + 32;
+  svr.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  svr.set_keep_alive_timeout(opt.keep_alive_timeout_s);
+  svr.set_read_timeout(opt.read_timeout_s, 0);
+  svr.set_write_timeout(opt.write_timeout_s, 0);
+  svr.set_payload_max_length(opt.max_body);
+  svr.set_default_headers({{"X-Content-Type-Options", "nosniff"}});
+
+  svr.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    using HR = httplib::Server::HandlerResponse;
+    if (!HttpServer::HostAllowed(req.get_header_value("Host"), opt, port)) {
+      SendError(res, MakeError(421, "misdirected_request",
+                               "the Host header does not name this server (DNS rebinding "
+                               "protection); use http://localhost:" +
+                                   std::to_string(port)));
+      return HR::Handled;
+    }
+    const bool has_body_method = req.method == "POST" || req.method == "PATCH" ||
+                                 req.method == "PUT" || req.method == "DELETE";
+    if (!has_body_method) return HR::Unhandled;
+    const std::string te = Lower(req.get_header_value("Transfer-Encoding"));
+    if (!te.empty() && te != "identity") {
+      SendError(res, MakeError(411, "length_required",
+                               "chunked request bodies are not accepted; send Content-Length"));
+      res.set_header("Connection", "close");
+      return HR::Handled;
+    }
+    std::size_t length = 0;
+    const std::string cl = req.get_header_value("Content-Length");
+    if (!cl.empty()) {
+      char* end = nullptr;
+      const unsigned long long v = std::strtoull(cl.c_str(), &end, 10);
+      if (end == cl.c_str() || *end != '\0') {
+        SendError(res, MakeError(400, "bad_request", "bad Content-Length"));
+        res.set_header("Connection", "close");
+        return HR::Handled;
+      }
+      if (v > opt.max_body) {
+        SendError(res, MakeError(413, "payload_too_large",
+                                 "the body exceeds " + std::to_string(opt.max_body) + " bytes"));
+        res.set_header("Connection", "close");
+        return HR::Handled;
+      }
+      length = static_cast<std::size_t>(v);
+    }
+    if (length > 0) {
+      const std::string ct = Lower(req.get_header_value("Content-Type"));
+      const std::string media = ct.substr(0, ct.find(';'));
+      if (media != "application/json") {
+        SendError(res, MakeError(415, "unsupported_media_type",
+                                 "request bodies must be Content-Type: application/json"));
+        res.set_header("Connection", "close");
+        return HR::Handled;
+      }
+    }
+    return HR::Unhandled;
+  });
+
+  svr.set_exception_handler(
+      [](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
+        SendError(res, MakeError(500, "internal", "internal error"));
+      });
+
+  svr.set_error_handler(httplib::Server::HandlerWithResponse(
+      [this](const httplib::Request& req, httplib::Response& res) {
+        using HR = httplib::Server::HandlerResponse;
+        if (!res.body.empty()) return HR::Unhandled;  // our handlers' JSON errors
+        if (res.status == 404) {
+          std::vector<std::string> allow;
+          for (const auto& [method, re] : route_patterns)
+            if (std::regex_match(req.path, re) && method != req.method) allow.push_back(method);
+          if (!allow.empty() && req.method != "HEAD") {
+            std::string list;
+            for (const auto& m : allow) list += (list.empty() ? "" : ", ") + m;
+            SendError(res, MakeError(405, "method_not_allowed",
+                                     req.method + " is not allowed on " + req.path +
+                                         " (allowed: " + list + ")"));
+            res.set_header("Allow", list);
+            return HR::Handled;
+          }
+          SendError(res, MakeError(404, "not_found", "no route " + req.method + " " + req.path));
+          return HR::Handled;
+        }
+        const int status = res.status;
+        SendError(res, MakeError(status, std::string(DefaultCode(status)),
+                                 "request refused (HTTP " + std::to_string(status) + ")"));
+        return HR::Handled;
+      }));
+
+  if (opt.access_log) {
+    svr.set_logger([](const httplib::Request& req, const httplib::Response& res) {
+      std::fprintf(stderr, "%s %s -> %d\n", req.method.c_str(), req.path.c_str(), res.status);
+    });
+  }
+
+  for (const Route& r : api.routes()) {
+    route_patterns.emplace_back(r.method, std::regex(r.pattern));
+    if (r.streaming) {
+      svr.Get(r.pattern, [this](const httplib::Request& req, httplib::Response& res) {
+        ServeEvents(req, res);
+      });
+      continue;
+    }
+    auto handler = r.handler;
+    auto fn = [handler](const httplib::Request& req, httplib::Response& res) {
+      ApiRequest q;
+      q.method = req.method;
+      q.path = req.path;
+      for (std::size_t i = 1; i < req.matches.size(); ++i) q.captures.push_back(req.matches[i]);
+      for (const auto& [k, v] : req.params) q.query.emplace(k, v);
+      q.body = req.body;
+      ApiResponse a = handler(q);
+      res.status = a.status;
+      for (const auto& [k, v] : a.headers) res.set_header(k, v);
+      if (a.content_type.rfind("text/html", 0) != 0) res.set_header("Cache-Control", "no-store");
+      res.set_content(a.body, a.content_type);
+    };
+    if (r.method == "GET")
+      svr.Get(r.pattern, fn);
+    else if (r.method == "POST")
+      svr.Post(r.pattern, fn);
+    else if (r.method == "PATCH")
+      svr.Patch(r.pattern, fn);
+    else if (r.method == "DELETE")
+      svr.Delete(r.pattern, fn);
+  }
+}
+
+HttpServer::HttpServer(ServerOptions opt) : impl_(std::make_unique<Impl>(std::move(opt))) {}
+
+HttpServer::~HttpServer() { Stop(); }
+
+bool HttpServer::Start(std::string* error) {
+  auto fail = [&](std::string m) {
+    if (error) *error = std::move(m);
+    return false;
+  };
+  Impl& d = *impl_;
+  if (d.opt.max_streams < 1) return fail("--max-streams must be at least 1");
+  if (d.opt.threads && d.opt.threads <= d.opt.max_streams)
+    return fail("--threads must exceed --max-streams (each open stream holds a worker)");
+  if (!d.opt.web_root.empty()) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    if (!fs::is_directory(d.opt.web_root, ec))
+      return fail("web root '" + d.opt.web_root + "' is not a directory");
+    // Static files shadow GET handlers: the web folder must never contain api/.
+    if (fs::exists(fs::path(d.opt.web_root) / "api", ec))
+      return fail("web root '" + d.opt.web_root + "' contains 'api'; refusing to shadow /api");
+  }
+  try {
+    if (d.opt.create_default) d.sessions.CreateDefault();
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+  d.Setup();
+  if (!d.opt.web_root.empty() && !d.svr.set_mount_point("/", d.opt.web_root))
+    return fail("cannot serve web root '" + d.opt.web_root + "'");
+  if (d.opt.port == 0) {
+    d.port = d.svr.bind_to_any_port(d.opt.bind);
+  } else {
+    d.port = d.svr.bind_to_port(d.opt.bind, d.opt.port) ? d.opt.port : -1;
+  }
+  if (d.port <= 0) {
+    d.sessions.StopAll();
+    return fail("cannot bind " + d.opt.bind + ":" + std::to_string(d.opt.port));
+  }
+  d.listener = std::thread([&d] { d.svr.listen_after_bind(); });
+  for (int i = 0; i < 200 && !d.svr.is_running(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  return true;
+}
+
+void HttpServer::Stop() {
+  Impl& d = *impl_;
+  if (d.stopped.exchange(true)) return;
+  d.stopping = true;
+  d.sessions.StopAll();  // closes every hub: open streams end at once
+  d.svr.stop();
+  if (d.listener.joinable()) d.listener.join();
+}
+
+int HttpServer::port() const { return impl_->port; }
+const ServerOptions& HttpServer::options() const { return impl_->opt; }
+SessionManager& HttpServer::sessions() { return impl_->sessions; }
+Api& HttpServer::api() { return impl_->api; }
+
+}  // namespace quadlab

@@ -1,0 +1,62 @@
+// The HTTP layer: binds the route table (api.hpp) to cpp-httplib, serves the SSE streams and
+// the web folder, and applies the hardening of NOTES-deps.md (Host check, body rules, limits,
+// timeouts, exception handler). httplib.h stays out of this header (pimpl).
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "api.hpp"
+#include "session.hpp"
+
+namespace quadlab {
+
+struct ServerOptions {
+  std::string bind{"127.0.0.1"};
+  int port{8080};                // 0: any free port (tests)
+  std::string web_root;          // served at /; empty: a placeholder page
+  std::size_t max_streams{128};  // open SSE streams; past it, 503
+  std::size_t threads{0};        // worker pool; 0: max_streams + 32
+  std::size_t max_sessions{16};
+  std::size_t max_body{256 * 1024};  // bytes
+  std::size_t max_concurrent_batches{2};
+  std::vector<std::string> allowed_hosts;  // extra Host names accepted (besides localhost...)
+  int keep_alive_timeout_s{2};
+  int read_timeout_s{5};
+  int write_timeout_s{2};
+  int heartbeat_ms{1000};  // SSE heartbeat comment when no frame came in this time
+  int retry_ms{2000};      // SSE retry: advice to the browser
+  bool access_log{false};
+  bool create_default{true};
+  SessionOptions session{};
+};
+
+class HttpServer {
+ public:
+  explicit HttpServer(ServerOptions opt);
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  /// Binds and serves on a background thread; returns false (with a message in *error) if the
+  /// socket cannot be bound or the options are unusable.
+  bool Start(std::string* error = nullptr);
+  /// Ends every stream, stops the listener and joins; idempotent, returns within about 1 s.
+  void Stop();
+  int port() const;
+  const ServerOptions& options() const;
+  SessionManager& sessions();
+  Api& api();
+
+  /// True if `host` (a Host header value) names this server: localhost, the bound address or
+  /// an allowed name, with this port or none. Exposed for tests.
+  static bool HostAllowed(const std::string& host, const ServerOptions& opt, int port);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace quadlab

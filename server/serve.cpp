@@ -1,0 +1,164 @@
+// `quadlab serve`: argument parsing, signals, and the server's lifetime.
+#include "serve.hpp"
+
+#include <pthread.h>
+#include <signal.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "http_server.hpp"
+
+namespace quadlab {
+
+namespace {
+
+void ServeUsage(std::FILE* f) {
+  std::fprintf(
+      f,
+      "usage: quadlab serve [options]\n"
+      "  --port N                 TCP port (default 8080; 0 = any free port)\n"
+      "  --bind ADDR              address to bind (default 127.0.0.1, loopback only)\n"
+      "  --web-root DIR           folder served at / (default: the source tree's web/)\n"
+      "  --allow-host NAME        accept this Host header too (repeatable; DNS-rebinding guard)\n"
+      "  --max-streams N          open SSE streams before 503 (default 128)\n"
+      "  --threads N              HTTP worker threads (default max-streams + 32)\n"
+      "  --max-sessions N         live sessions, default included (default 16)\n"
+      "  --max-disturbances N     disturbances per session (default 64)\n"
+      "  --max-batch-duration S   longest POST /api/simulate run in seconds (default 600)\n"
+      "  --history S              seconds of samples kept per session (default 120)\n"
+      "  --max-body BYTES         request body cap (default 262144)\n"
+      "  --log                    access log on stderr\n");
+}
+
+std::optional<long long> ParseInt(const std::string& s, long long lo, long long hi) {
+  char* end = nullptr;
+  errno = 0;
+  const long long v = std::strtoll(s.c_str(), &end, 10);
+  if (s.empty() || *end != '\0' || errno != 0 || v < lo || v > hi) return std::nullopt;
+  return v;
+}
+
+std::optional<double> ParseReal(const std::string& s, double lo, double hi) {
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end != '\0' || !(v >= lo && v <= hi)) return std::nullopt;
+  return v;
+}
+
+std::string DefaultWebRoot() {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path src = fs::path(QUADLAB_SOURCE_DIR) / "web";
+  if (fs::is_directory(src, ec)) return src.string();
+  if (fs::is_directory("web", ec)) return "web";
+  return {};
+}
+
+}  // namespace
+
+int ServeMain(const std::vector<std::string>& args) {
+  ServerOptions opt;
+  bool web_root_given = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h") {
+      ServeUsage(stdout);
+      return 0;
+    }
+    if (a == "--log") {
+      opt.access_log = true;
+      continue;
+    }
+    if (i + 1 >= args.size()) {
+      std::fprintf(stderr, "quadlab serve: %s needs a value\n", a.c_str());
+      ServeUsage(stderr);
+      return 2;
+    }
+    const std::string v = args[++i];
+    auto bad = [&] {
+      std::fprintf(stderr, "quadlab serve: bad value '%s' for %s\n", v.c_str(), a.c_str());
+      return 2;
+    };
+    if (a == "--port") {
+      auto n = ParseInt(v, 0, 65535);
+      if (!n) return bad();
+      opt.port = static_cast<int>(*n);
+    } else if (a == "--bind") {
+      if (v.empty()) return bad();
+      opt.bind = v;
+    } else if (a == "--web-root") {
+      opt.web_root = v;
+      web_root_given = true;
+    } else if (a == "--allow-host") {
+      if (v.empty()) return bad();
+      opt.allowed_hosts.push_back(v);
+    } else if (a == "--max-streams") {
+      auto n = ParseInt(v, 1, 10000);
+      if (!n) return bad();
+      opt.max_streams = static_cast<std::size_t>(*n);
+    } else if (a == "--threads") {
+      auto n = ParseInt(v, 2, 20000);
+      if (!n) return bad();
+      opt.threads = static_cast<std::size_t>(*n);
+    } else if (a == "--max-sessions") {
+      auto n = ParseInt(v, 1, 1000);
+      if (!n) return bad();
+      opt.max_sessions = static_cast<std::size_t>(*n);
+    } else if (a == "--max-disturbances") {
+      auto n = ParseInt(v, 1, 10000);
+      if (!n) return bad();
+      opt.session.max_disturbances = static_cast<std::size_t>(*n);
+    } else if (a == "--max-batch-duration") {
+      auto d = ParseReal(v, 1, 86400);
+      if (!d) return bad();
+      opt.session.limits.max_batch_duration = *d;
+      opt.session.limits.max_batch_samples =
+          static_cast<std::size_t>(*d / 0.01) + 1;  // at the default sample period
+    } else if (a == "--history") {
+      auto d = ParseReal(v, 1, 3600);
+      if (!d) return bad();
+      opt.session.history_seconds = *d;
+    } else if (a == "--max-body") {
+      auto n = ParseInt(v, 1024, 64ll * 1024 * 1024);
+      if (!n) return bad();
+      opt.max_body = static_cast<std::size_t>(*n);
+    } else {
+      std::fprintf(stderr, "quadlab serve: unknown option '%s'\n", a.c_str());
+      ServeUsage(stderr);
+      return 2;
+    }
+  }
+  if (!web_root_given) opt.web_root = DefaultWebRoot();
+
+  // Block SIGINT/SIGTERM in every thread (the workers inherit this mask) and wait for them here.
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  HttpServer server(opt);
+  std::string error;
+  if (!server.Start(&error)) {
+    std::fprintf(stderr, "quadlab serve: %s\n", error.c_str());
+    return 2;
+  }
+  const std::string host = (opt.bind == "0.0.0.0" || opt.bind == "::") ? "127.0.0.1" : opt.bind;
+  std::printf("QuadLab %s serving http://%s:%d/  (web root: %s; Ctrl-C to stop)\n", QUADLAB_VERSION,
+              host.find(':') != std::string::npos ? ("[" + host + "]").c_str() : host.c_str(),
+              server.port(), opt.web_root.empty() ? "placeholder page" : opt.web_root.c_str());
+  std::fflush(stdout);
+  int sig = 0;
+  sigwait(&set, &sig);
+  std::printf("quadlab serve: %s, shutting down\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
+  std::fflush(stdout);
+  server.Stop();
+  return 0;
+}
+
+}  // namespace quadlab
