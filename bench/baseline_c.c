@@ -44,9 +44,9 @@ void qlc_default_params(qlc_params* p) {
   p->I[2] = 2.5;
   p->dI = 0;
   for (int i = 0; i < 2; ++i) {
-    p->kp[i] = 0.8;
+    p->kp[i] = 0.6;
     p->ki[i] = 0.05;
-    p->kd[i] = 1.6;
+    p->kd[i] = 1.4;
     p->ilim[i] = 0.5;
     p->izone[i] = 0.5;
   }

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "baseline_c.h"
+#include "baseline_c_params.hpp"
 #include "sim.hpp"
 
 namespace {
@@ -24,8 +25,7 @@ TEST(BaselineEquivalence, Paper41TrajectoryMatchesSimulation) {
   cfg.scenario = "paper-4.1";
   cfg.controllers = {ControllerKind::kPidAdrc};
   quadlab::Simulation sim(cfg);
-  qlc_params p;
-  qlc_default_params(&p);
+  const qlc_params p = BaselineParamsFrom(sim.params(), sim.CurrentReference(), sim.dt());
   qlc_vehicle v;
   qlc_reset(&v);
   ASSERT_DOUBLE_EQ(p.h, sim.dt());
@@ -60,8 +60,7 @@ TEST(BaselineEquivalence, Paper41TrajectoryMatchesBareStep) {
   c.Reset(params, s);
   const quadlab::Reference ref{4, 3, 6, 45 * M_PI / 180};
   const quadlab::Disturbance d{};
-  qlc_params p;
-  qlc_default_params(&p);
+  const qlc_params p = BaselineParamsFrom(params, ref, 0.001);
   qlc_vehicle v;
   qlc_reset(&v);
   double worst = 0;
@@ -73,6 +72,20 @@ TEST(BaselineEquivalence, Paper41TrajectoryMatchesBareStep) {
     worst = std::max(worst, MaxAbsDiff(s, v.x));
   }
   EXPECT_LT(worst, 1e-9);
+}
+
+// The C file's own defaults are the C++ defaults (the benchmarks use BaselineParamsFrom, so
+// this only keeps baseline_c.c readable on its own).
+TEST(BaselineEquivalence, CDefaultsAreTheCppDefaults) {
+  qlc_params c;
+  qlc_default_params(&c);
+  const qlc_params from =
+      BaselineParamsFrom(quadlab::Params{}, quadlab::Reference{4, 3, 6, 45 * M_PI / 180}, 0.001);
+  const double* a = reinterpret_cast<const double*>(&c);
+  const double* b = reinterpret_cast<const double*>(&from);
+  static_assert(sizeof(qlc_params) % sizeof(double) == 0);
+  for (std::size_t i = 0; i < sizeof(qlc_params) / sizeof(double); ++i)
+    EXPECT_EQ(a[i], b[i]) << "field " << i << " of qlc_params";
 }
 
 }  // namespace

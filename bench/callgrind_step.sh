@@ -1,10 +1,11 @@
 #!/bin/sh
 # Repeatable instruction counts per step from valgrind's callgrind (wall-clock numbers on this
 # shared machine are noisy). Each figure is (Ir of N = 20000 steps - Ir of N = 0) / 20000, so
-# start-up is excluded. Usage: bench/callgrind_step.sh [build-dir]
+# start-up is excluded. Usage: bench/callgrind_step.sh [build-dir | path/to/step_profile]
 set -eu
 B=${1:-build-bench}
 P=$B/bench/step_profile
+[ -x "$B" ] && [ -f "$B" ] && P=$B
 ir() {
   out=$(mktemp)
   valgrind --tool=callgrind --callgrind-out-file="$out" "$P" "$@" >/dev/null 2>&1

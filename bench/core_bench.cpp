@@ -11,6 +11,7 @@
 #include <string>
 
 #include "baseline_c.h"
+#include "baseline_c_params.hpp"
 #include "sim.hpp"
 
 namespace {
@@ -44,8 +45,7 @@ void CppStep(benchmark::State& st, ControllerKind kind) {
 
 // The same PID/ADRC step in hand-written C (bench/baseline_c.c, -O2).
 void CBaselineStep(benchmark::State& st) {
-  qlc_params p;
-  qlc_default_params(&p);
+  const qlc_params p = BaselineParamsFrom(Params{}, Reference{4, 3, 6, 45 * M_PI / 180}, 0.001);
   qlc_vehicle v;
   qlc_reset(&v);
   int k = 0;
