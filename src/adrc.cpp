@@ -18,7 +18,11 @@ double Fal(double e, double alpha, double delta) {
 double FalDiv(double e, double alpha, double delta, double div) {
   const double ae = std::fabs(e);
   if (delta > 0 && ae <= delta) return e / div;
-  return std::pow(ae, alpha) * Sign(e);
+  // The two exponents of the defaults that have a cheap exact form (alpha4 = 1, alpha1 = 0.5):
+  // pow(ae, 1) is ae exactly; sqrt is correctly rounded and pow(ae, 0.5) is within 0.52 ulp,
+  // so the two agree but for a last-bit rounding in rare cases (tests/core/fastpath_test.cpp).
+  const double p = alpha == 1.0 ? ae : alpha == 0.5 ? std::sqrt(ae) : std::pow(ae, alpha);
+  return p * Sign(e);
 }
 
 // Han 2009, Eq. 19: the branch-free discrete time-optimal control function.

@@ -12,8 +12,9 @@ namespace quadlab {
 double Fal(double e, double alpha, double delta);
 
 /// Fal with the linear-zone divisor delta^(1-alpha) supplied by the caller: the same value as
-/// Fal(e, alpha, delta), bit for bit, when div == std::pow(delta, 1 - alpha). pow is the
-/// dearest operation of the ADRC step and that one depends on parameters only (FalDivisor).
+/// Fal(e, alpha, delta) when div == std::pow(delta, 1 - alpha) (bit for bit, except that
+/// alpha = 0.5 uses sqrt, which may differ from pow in the last bit). pow is the dearest
+/// operation of the ADRC step and delta^(1-alpha) depends on parameters only (FalDivisor).
 double FalDiv(double e, double alpha, double delta, double div);
 
 /// Memo of delta^(1-alpha) for the (alpha, delta) last asked for; recomputed only when a
