@@ -119,7 +119,12 @@ Disturbance DisturbanceSet::Evaluate(std::int64_t k, double h) {
         break;
       case DisturbanceKind::kNoise: {
         const auto idx = static_cast<std::uint64_t>(std::floor(since / s.sample_time + 1e-9));
-        v = s.magnitude * GaussianAt(seed_, a.id, idx);
+        if (!a.noise_valid || a.noise_index != idx) {  // a new sample: same value as before
+          a.noise_value = GaussianAt(seed_, a.id, idx);
+          a.noise_index = idx;
+          a.noise_valid = true;
+        }
+        v = s.magnitude * a.noise_value;
         break;
       }
       case DisturbanceKind::kDryden: {

@@ -57,6 +57,11 @@ struct ActiveDisturbance {
   // Dryden filter state (advanced sequentially, reset with the set).
   std::int64_t last_sample{-1};
   double value{0};
+  // Noise: the sample held over the current sample_time, so that GaussianAt (log, sqrt, cos)
+  // runs once per sample instead of once per physics step. Invalid after set_seed.
+  bool noise_valid{false};
+  std::uint64_t noise_index{0};
+  double noise_value{0};
 };
 
 /// The disturbances of one simulation.
@@ -70,7 +75,10 @@ class DisturbanceSet {
   void ResetTo(const std::vector<DisturbanceSpec>& keep);
   const std::vector<ActiveDisturbance>& items() const { return items_; }
   std::uint64_t seed() const { return seed_; }
-  void set_seed(std::uint64_t s) { seed_ = s; }
+  void set_seed(std::uint64_t s) {
+    seed_ = s;
+    for (ActiveDisturbance& a : items_) a.noise_valid = false;  // held samples are the old seed's
+  }
 
   /// The disturbance held over the step [t, t + h), t = k h.
   Disturbance Evaluate(std::int64_t k, double h);
