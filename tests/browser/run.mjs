@@ -334,11 +334,18 @@ await check('the page reconnects after the server is killed and restarted on the
 });
 
 if (args.screenshot) {
-  await check('README screenshot', async () => {
-    await page.click('#tab-flight');
+  // The README picture: the paper's 4.2 case (noise, then a unit step on the attitude at 10 s),
+  // PID/ADRC against SMC, a few seconds after the step.
+  await check('README screenshot (paper-4.2, pid-adrc vs smc)', async () => {
+    await api(port, 'POST', `/api/sessions/${SESSION}/control`, { action: 'load', scenario: 'paper-4.2', controllers: ['pid-adrc', 'smc'] });
     await page.reload({ waitUntil: 'load' });
-    await until('live', () => q(() => window.quadlab?.connection === 'live'), 10000);
-    await sleep(Number(args['screenshot-delay'] || 8000));
+    await until('live', () => q(() => window.quadlab?.connection === 'live'), 30000);
+    await page.click('#tab-gains');
+    await page.selectOption('#sel-window', '30');
+    const at = Number(args['screenshot-at'] || 16);
+    await until(`t >= ${at} s`, () => q((t) => window.quadlab.lastFrame?.t >= t, at), (at + 30) * 1000, 200);
+    // Wait for the history back-fill to reach the start of the run (best effort).
+    await until('the back-fill', () => q(() => { const b = window.quadlab.plots.buffers[0]; return b && b.data.t[b.start] < 1; }), 40000, 250).catch(() => {});
     await page.screenshot({ path: path.resolve(args.screenshot) });
   });
 }

@@ -60,6 +60,8 @@ export class Api {
   removeDisturbance(id) { return request('DELETE', `${this.base}/disturbances/${encodeURIComponent(id)}`); }
   /** {"action": "pause"|"resume"|"reset"|"step"|"load", ...}. */
   control(body) { return request('POST', `${this.base}/control`, body); }
+  /** Recorded samples since `since` (s): {vehicles: [{controller, series: {t: [...], ...}}]}. */
+  history(since = 0) { return request('GET', `${this.base}/history?format=json&since=${since}`); }
   historyUrl(format) { return `${this.base}/history?format=${format}`; }
   eventsUrl() { return `${this.base}/events`; }
 }

@@ -57,7 +57,12 @@ async function control(body, what) {
 }
 const pauseBtn = $('btn-pause');
 pauseBtn.addEventListener('click', () => control({ action: status === 'paused' ? 'resume' : 'pause' }, 'Pause/resume'));
-$('btn-step').addEventListener('click', () => control({ action: 'step', steps: 10 }, 'Step'));
+// One step = one recorded sample (sample_period / dt physics steps), so the plots move by one point.
+$('btn-step').addEventListener('click', () => {
+  const f = lastFrame;
+  const steps = f && f.dt > 0 && f.sample_period > 0 ? Math.max(1, Math.round(f.sample_period / f.dt)) : 10;
+  control({ action: 'step', steps }, 'Step');
+});
 $('btn-reset').addEventListener('click', async () => {
   if (await control({ action: 'reset' }, 'Reset')) { plots.clear(); scene.clearTrails(); }
 });
@@ -93,14 +98,34 @@ function setConn(state, detail) {
     + (detail && state !== 'live' ? ` (${detail})` : '');
 }
 
+// After a (re)connect the plots are back-filled from the recorded history; live samples that
+// arrive while it loads are queued and replayed on top.
+let backfill = null;  // {queued: [samples...]} while a history request is in flight
+let needBackfill = false;
+
+async function runBackfill(t) {
+  backfill = { queued: [] };
+  try {
+    const h = await api.history(Math.max(0, t - plots.windowS - 1));  // only what the window shows
+    plots.backfill(h?.vehicles || [], backfill.queued);
+  } catch (e) {
+    console.warn('history back-fill failed:', e.message);
+  } finally {
+    backfill = null;
+  }
+}
+
 function onFrame(f) {
   if (!f || !Array.isArray(f.vehicles)) return;
   frames++;
   lastFrame = f;
   plots.ingest(f);
+  if (backfill && f.samples) backfill.queued.push(f.samples);
+  if (needBackfill) { needBackfill = false; runBackfill(f.t); }
   scene.ingest(f);
   const sig = f.vehicles.map((v) => v.controller).join(',');
   if (sig !== vehicleSig) {
+    if (vehicleSig) needBackfill = true;  // a scenario load: fetch the new session's start
     vehicleSig = sig;
     const sel = $('sel-vehicle');
     sel.replaceChildren(...f.vehicles.map((v, i) => new Option(v.controller, String(i))));
@@ -161,6 +186,7 @@ const stream = new Stream(api.eventsUrl(), {
       params.refresh();
     }
     loadStatic();
+    needBackfill = true;
     if (again) toast('Reconnected to the server', 'info');
   },
 });

@@ -1,30 +1,42 @@
-// Live metrics table per vehicle and axis (metrics computed by the core, DESIGN.md §5).
-// Angle axes are shown in degrees where the metric is linear in the angle.
-import { fmt, RAD2DEG, ANGLE_AXES } from './units.js';
+// Live metrics table (computed by the core, DESIGN.md §5): one block per vehicle, one row per
+// metric, one column per axis. Angle axes are shown in degrees where the metric is linear in
+// the angle.
+import { RAD2DEG, ANGLE_AXES } from './units.js';
 import { vehicleColor } from './colors.js';
 
 const AXES = ['x', 'y', 'z', 'roll', 'pitch', 'yaw'];
 const SYM = { x: 'x', y: 'y', z: 'z', roll: 'φ', pitch: 'θ', yaw: 'ψ' };
-// [key, header, title, scales with angle]
-const COLS = [
-  ['rise_time', 'rise', 'rise time 10–90 % (s)', false],
-  ['settling_time', 'settle', 'settling time, 2 % band (s)', false],
+// [key, row label, title, scales with the angle]
+const ROWS = [
+  ['rise_time', 'rise s', 'rise time 10–90 % (s)', false],
+  ['settling_time', 'settle s', 'settling time, 2 % band (s)', false],
   ['overshoot', 'OS %', 'overshoot (%)', false],
-  ['steady_state_error', 'e∞', 'steady-state error (m or °)', true],
-  ['iae', 'IAE', 'integral of |e| (m·s or °·s)', true],
-  ['tv', 'TV', 'total variation Σ|Δu| of the axis input (chattering)', false],
-  ['peak_deviation', 'peak', 'peak deviation after a disturbance (m or °)', true],
-  ['recovery_time', 'rec', 'recovery time after a disturbance (s)', false],
+  ['steady_state_error', 'e∞', 'steady-state error (m, or ° for angles)', true],
+  ['iae', 'IAE', 'integral of |e| (m·s, or °·s for angles)', true],
+  ['tv', 'TV', 'total variation Σ|Δu| of the axis input (shows chattering)', false],
+  ['peak_deviation', 'peak', 'peak deviation after a disturbance (m, or °)', true],
+  ['recovery_time', 'recov s', 'recovery time after a disturbance (s)', false],
 ];
+
+/** At most six characters: enough digits to compare, never an exponent. */
+function cell(v) {
+  if (v === null || v === undefined || !Number.isFinite(v)) return '–';
+  const a = Math.abs(v);
+  if (a >= 1e5) return v.toExponential(0);
+  if (a >= 100) return v.toFixed(0);
+  if (a >= 10) return v.toFixed(1);
+  if (a >= 1) return v.toFixed(2);
+  const s = v.toFixed(3);
+  return s === '-0.000' ? '0.000' : s;
+}
 
 export class MetricsTable {
   constructor(table) {
     this.table = table;
     const tr = document.createElement('tr');
-    for (const [, head, title] of [[null, 'axis', 'axis'], ...COLS]) {
+    for (const h of ['metric', ...AXES.map((a) => SYM[a])]) {
       const th = document.createElement('th');
-      th.textContent = head;
-      th.title = title;
+      th.textContent = h;
       th.scope = 'col';
       tr.append(th);
     }
@@ -38,19 +50,18 @@ export class MetricsTable {
     const sig = vehicles.map((v) => v.controller).join(',');
     if (sig !== this.sig) this.rebuild(vehicles, sig);
     vehicles.forEach((v, i) => {
-      for (const a of AXES) {
-        const m = v.metrics?.[a] || {};
-        COLS.forEach(([key, , , ang], c) => {
-          let val = m[key];
+      ROWS.forEach(([key, , , ang], r) => {
+        AXES.forEach((a, c) => {
+          let val = v.metrics?.[a]?.[key];
           if (ang && ANGLE_AXES.has(a) && Number.isFinite(val)) val *= RAD2DEG;
-          const td = this.cells[i][a][c];
-          const txt = fmt(val);
+          const td = this.cells[i][r][c];
+          const txt = cell(val);
           if (td.textContent !== txt) {
             td.textContent = txt;
             td.classList.toggle('na', txt === '–');
           }
         });
-      }
+      });
     });
   }
 
@@ -62,20 +73,21 @@ export class MetricsTable {
       const head = document.createElement('tr');
       head.className = 'veh';
       const td = document.createElement('td');
-      td.colSpan = COLS.length + 1;
+      td.colSpan = AXES.length + 1;
       const sw = document.createElement('span');
       sw.className = 'swatch';
       sw.style.background = vehicleColor(v.controller, i);
       td.append(sw, document.createTextNode(` ${v.controller}`));
       head.append(td);
       body.append(head);
-      const rows = {};
-      for (const a of AXES) {
+      return ROWS.map(([, label, title]) => {
         const tr = document.createElement('tr');
-        const th = document.createElement('td');
-        th.textContent = SYM[a];
+        const th = document.createElement('th');
+        th.scope = 'row';
+        th.textContent = label;
+        th.title = title;
         tr.append(th);
-        rows[a] = COLS.map(() => {
+        const cells = AXES.map(() => {
           const c = document.createElement('td');
           c.textContent = '–';
           c.className = 'na';
@@ -83,8 +95,8 @@ export class MetricsTable {
           return c;
         });
         body.append(tr);
-      }
-      return rows;
+        return cells;
+      });
     });
   }
 }

@@ -44,13 +44,13 @@ export class ParamsPanel {
       if (!groups.has(g)) groups.set(g, []);
       groups.get(g).push(p);
     }
-    let first = true;
+    // Open by default: the first ADRC group (retuning the ESO is the page's first use), else the first.
+    const firstOpen = [...groups.keys()].find((g) => /^ADRC roll/i.test(g)) || [...groups.keys()].find((g) => /adrc/i.test(g)) || [...groups.keys()][0];
     for (const [g, params] of groups) {
       const det = document.createElement('details');
       det.className = 'pgroup';
       det.dataset.group = g;
-      det.open = open.size ? open.has(g) : first;
-      first = false;
+      det.open = open.size ? open.has(g) : g === firstOpen;
       const sum = document.createElement('summary');
       const name = document.createElement('span');
       name.className = 'grp';

@@ -58,10 +58,10 @@ const PLOTS = [
     ],
   },
   {
-    id: 'inputs', title: 'Control inputs U1..U4', scales: [['acc', 'U1 m/s²'], ['racc', 'U2..4 rad/s²']],
-    series: ({ vehicles }) => vehicles.flatMap((v, i) => ['u1', 'u2', 'u3', 'u4'].map((u) => ({
-      label: vehicles.length > 1 ? `${u.toUpperCase()} ${v.controller}` : u.toUpperCase(), col: u, veh: i,
-      color: INPUT_COLOR[u], dash: i ? DASH_CMP : undefined, scale: u === 'u1' ? 'acc' : 'racc', width: 1.25 }))),
+    id: 'inputs', title: 'Control inputs U1..U4', perVehicle: true, scales: [['acc', 'U1 m/s²'], ['racc', 'U2..4 rad/s²']],
+    // One vehicle at a time (the selected one): SMC's chattering would hide everything else.
+    series: ({ adrcVehicle: i }) => ['u1', 'u2', 'u3', 'u4'].map((u) => ({
+      label: u.toUpperCase(), col: u, veh: i, color: INPUT_COLOR[u], scale: u === 'u1' ? 'acc' : 'racc', width: 1.25 })),
   },
   {
     id: 'td', title: 'TD: reference, x1, x2 (Fig. 7–8)', scales: [['deg', 'angle °'], ['degs', 'rate °/s']], adrc: true,
@@ -136,6 +136,25 @@ export class Plots {
     });
   }
 
+  /**
+   * Fills the window with recorded history (after a page load or a reconnect), then replays
+   * the live samples that arrived meanwhile (`queued`: their `samples` arrays).
+   */
+  backfill(histVehicles, queued) {
+    if (!this.buffers.length) return;
+    this.buffers.forEach((b, i) => {
+      const c = this.vehicles[i].controller;
+      const h = histVehicles[i]?.controller === c ? histVehicles[i] : histVehicles.find((v) => v.controller === c);
+      if (!h || !h.series?.t?.length) return;
+      b.clear();
+      b.append(h.series);
+    });
+    for (const samples of queued) {
+      samples.forEach((s, k) => { if (this.buffers[k]) this.buffers[k].append(s); });
+    }
+    this.dirty = true;
+  }
+
   /** Drops all samples (after a reset or scenario load the time base starts again). */
   clear() {
     for (const b of this.buffers) b.clear();
@@ -201,7 +220,8 @@ export class Plots {
       const u = new uPlot(opts, [[], ...series.map(() => [])], body);
       // References are drawn dashed and named in the title; their legend entries would crowd it.
       const rows = u.root.querySelectorAll('.u-legend .u-series');
-      series.forEach((s, k) => { if (s.ref && rows[k + 1]) rows[k + 1].style.display = 'none'; });
+      const off = rows.length > series.length ? 1 : 0;  // a row for the x series, if uPlot made one
+      series.forEach((s, k) => { if (s.ref && rows[k + off]) rows[k + off].style.display = 'none'; });
       this.plots.push({ def, u, series, el, body, empty, hasData: false });
       this.resizeObs.observe(body);
     }

@@ -160,12 +160,12 @@ export class Scene3D {
   /** Frames the start (origin) and the reference: looks at their midpoint from south-west. */
   homeView(ref = this.frame?.reference) {
     const r = ref || { x: 4, y: 3, z: 6 };
-    const c = { x: r.x / 2, y: r.y / 2, z: r.z * 0.62 };
+    const c = { x: r.x * 0.6, y: r.y * 0.6, z: r.z * 0.72 };
     const extent = Math.max(2.5, Math.hypot(r.x, r.y, r.z) / 2 + 1.2);
     const dir = v3(-0.5, -0.85, 0.32).normalize();
     const center = v3(c.x, c.y, c.z);
     this.controls.target.copy(center);
-    this.camera.position.copy(center).addScaledVector(dir, extent * 1.9);
+    this.camera.position.copy(center).addScaledVector(dir, extent * 1.6);
     this.controls.update();
   }
 

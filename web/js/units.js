@@ -10,7 +10,7 @@ export function displayUnit(wireUnit) {
   switch (wireUnit) {
     case 'rad': return { unit: '°', scale: RAD2DEG };
     case 'rad/s': return { unit: '°/s', scale: RAD2DEG };
-    default: return { unit: wireUnit || '', scale: 1 };
+    default: return { unit: prettyUnit(wireUnit || ''), scale: 1 };
   }
 }
 
@@ -29,4 +29,9 @@ export function roundToStep(v, step) {
   if (!(step > 0)) return v;
   const decimals = Math.max(0, Math.min(12, Math.ceil(-Math.log10(step)) + 1));
   return Number(v.toFixed(decimals));
+}
+
+/** `m/s^2` → `m/s²`, `kg m^2` → `kg·m²` (display only). */
+export function prettyUnit(u) {
+  return u.replace(/\^-1\b/g, '⁻¹').replace(/\^2/g, '²').replace(/\^3/g, '³').replace(/ (?=[a-zA-Z])/g, '·');
 }
