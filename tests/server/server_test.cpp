@@ -1,0 +1,615 @@
+// Integration tests: an in-process server on a free port, driven by httplib's client.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "http_server.hpp"
+
+namespace quadlab {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct SseEvent {
+  std::string event, id, data;
+  Clock::time_point at;
+};
+
+/// Reads an SSE stream until `done(events)` says so or `seconds` pass (checked on every chunk;
+/// heartbeats guarantee chunks).
+std::vector<SseEvent> ReadEvents(int port, const std::string& path, double seconds,
+                                 const std::function<bool(const std::vector<SseEvent>&)>& done = {},
+                                 int* status = nullptr) {
+  httplib::Client cli("127.0.0.1", port);
+  cli.set_read_timeout(5, 0);
+  std::vector<SseEvent> events;
+  std::string buf;
+  const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
+  auto res = cli.Get(path, [&](const char* data, std::size_t n) {
+    buf.append(data, n);
+    std::size_t end;
+    while ((end = buf.find("\n\n")) != std::string::npos) {
+      std::string block = buf.substr(0, end);
+      buf.erase(0, end + 2);
+      SseEvent e;
+      e.at = Clock::now();
+      std::stringstream ss(block);
+      std::string line;
+      while (std::getline(ss, line)) {
+        if (line.rfind("event: ", 0) == 0)
+          e.event = line.substr(7);
+        else if (line.rfind("id: ", 0) == 0)
+          e.id = line.substr(4);
+        else if (line.rfind("data: ", 0) == 0)
+          e.data = line.substr(6);
+      }
+      if (!e.event.empty()) events.push_back(std::move(e));
+    }
+    if (done && done(events)) return false;
+    return Clock::now() < deadline;
+  });
+  if (status) *status = res ? res->status : (res.error() == httplib::Error::Canceled ? 200 : -1);
+  return events;
+}
+
+/// Sends raw bytes, returns what the server answers (until it closes or 2 s pass).
+std::string RawExchange(int port, const std::string& request) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    ::close(fd);
+    return {};
+  }
+  timeval tv{2, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  (void)!::send(fd, request.data(), request.size(), MSG_NOSIGNAL);
+  std::string out;
+  char buf[4096];
+  for (;;) {
+    const auto n = ::recv(fd, buf, sizeof buf, 0);
+    if (n <= 0) break;
+    out.append(buf, static_cast<std::size_t>(n));
+    const auto head = out.find("\r\n\r\n");
+    if (head != std::string::npos && out.find("}}", head) != std::string::npos) break;
+  }
+  ::close(fd);
+  return out;
+}
+
+class ServerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    ServerOptions opt;
+    opt.port = 0;
+    opt.max_streams = 8;
+    opt.threads = 32;
+    opt.max_sessions = 12;
+    opt.session.max_disturbances = 8;
+    server_ = new HttpServer(opt);
+    std::string err;
+    ASSERT_TRUE(server_->Start(&err)) << err;
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    server_ = nullptr;
+  }
+
+  static int Port() { return server_->port(); }
+  static httplib::Client Client() {
+    httplib::Client c("127.0.0.1", Port());
+    c.set_read_timeout(30, 0);
+    return c;
+  }
+  static httplib::Result Post(const std::string& path, const std::string& body) {
+    return Client().Post(path.c_str(), body, "application/json");
+  }
+  static httplib::Result Patch(const std::string& path, const std::string& body) {
+    return Client().Patch(path.c_str(), body, "application/json");
+  }
+  static httplib::Result Get(const std::string& path) { return Client().Get(path.c_str()); }
+  static httplib::Result Delete(const std::string& path) { return Client().Delete(path.c_str()); }
+  static Json GetJson(const std::string& path) {
+    auto r = Get(path);
+    EXPECT_TRUE(r);
+    if (!r) return {};
+    EXPECT_EQ(r->status, 200) << path << " " << r->body;
+    return Json::parse(r->body);
+  }
+  /// Creates a session and returns its id (deleted by the caller when it matters).
+  static std::string CreateSession(const std::string& body) {
+    auto r = Post("/api/sessions", body);
+    EXPECT_TRUE(r);
+    if (!r) return {};
+    EXPECT_EQ(r->status, 201) << r->body;
+    return Json::parse(r->body)["id"];
+  }
+  static void ExpectError(const httplib::Result& r, int status, const std::string& code) {
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, status) << r->body;
+    EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
+    Json j = Json::parse(r->body, nullptr, false);
+    ASSERT_FALSE(j.is_discarded()) << r->body;
+    EXPECT_EQ(j["error"]["code"], code) << r->body;
+    EXPECT_TRUE(j["error"]["message"].is_string());
+  }
+
+  static HttpServer* server_;
+};
+HttpServer* ServerTest::server_ = nullptr;
+
+// --- plain endpoints --------------------------------------------------------------------------
+
+TEST_F(ServerTest, HealthScenariosControllers) {
+  Json h = GetJson("/api/health");
+  EXPECT_EQ(h["status"], "ok");
+  EXPECT_TRUE(h["version"].is_string());
+  Json s = GetJson("/api/scenarios");
+  ASSERT_TRUE(s.is_array());
+  std::set<std::string> ids;
+  for (const auto& x : s) ids.insert(x["id"]);
+  EXPECT_TRUE(ids.count("paper-4.1"));
+  EXPECT_TRUE(ids.count("paper-4.2"));
+  Json c = GetJson("/api/controllers");
+  ASSERT_EQ(c.size(), 4u);
+  EXPECT_EQ(c[0]["id"], "pid-adrc");
+  EXPECT_EQ(GetJson("/api/params").size(), ParamTable().size());
+}
+
+TEST_F(ServerTest, DashboardIsServed) {
+  auto r = Get("/");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  EXPECT_NE(r->body.find("<"), std::string::npos);
+}
+
+TEST_F(ServerTest, OpenApiListsEveryRouteAndParameter) {
+  Json doc = GetJson("/api/openapi.json");
+  EXPECT_EQ(doc["openapi"].get<std::string>().substr(0, 2), "3.");
+  for (const Route& r : server_->api().routes()) {
+    std::string m = r.method;
+    for (auto& ch : m) ch = static_cast<char>(std::tolower(ch));
+    ASSERT_TRUE(doc["paths"].contains(r.path)) << r.path;
+    EXPECT_TRUE(doc["paths"][r.path].contains(m)) << r.method << " " << r.path;
+  }
+  const Json& props = doc["components"]["schemas"]["ParamPatch"]["properties"];
+  for (const auto& p : ParamTable()) EXPECT_TRUE(props.contains(p.key)) << p.key;
+  // And every documented path/method is actually routed (not 404/405 for lack of a route).
+  std::size_t ops = 0;
+  for (const auto& [path, methods] : doc["paths"].items()) ops += methods.size();
+  EXPECT_EQ(ops, server_->api().routes().size());
+}
+
+TEST_F(ServerTest, UnknownRouteAndMethodAreJsonErrors) {
+  ExpectError(Get("/api/nope"), 404, "not_found");
+  ExpectError(Get("/api/sessions/nope"), 404, "not_found");
+  ExpectError(Delete("/api/health"), 405, "method_not_allowed");
+}
+
+// --- sessions ---------------------------------------------------------------------------------
+
+TEST_F(ServerTest, SessionLifecycle) {
+  const std::string id =
+      CreateSession(R"({"scenario":"paper-4.2","controllers":["pid-adrc","smc"],"seed":3})");
+  Json list = GetJson("/api/sessions");
+  bool found = false;
+  for (const auto& s : list) found = found || s["id"] == id;
+  EXPECT_TRUE(found);
+  Json snap = GetJson("/api/sessions/" + id);
+  EXPECT_EQ(snap["session"], id);
+  EXPECT_EQ(snap["scenario"], "paper-4.2");
+  EXPECT_EQ(snap["vehicles"].size(), 2u);
+  EXPECT_EQ(snap["vehicles"][1]["controller"], "smc");
+  auto d = Delete("/api/sessions/" + id);
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->status, 200);
+  ExpectError(Get("/api/sessions/" + id), 404, "not_found");
+  ExpectError(Delete("/api/sessions/" + id), 404, "not_found");
+}
+
+TEST_F(ServerTest, SessionErrors) {
+  ExpectError(Delete("/api/sessions/default"), 409, "conflict");
+  ExpectError(Post("/api/sessions", R"({"controllers":["warp"]})"), 422, "invalid");
+  ExpectError(Post("/api/sessions", R"({"colour":"red"})"), 400, "bad_request");
+  ExpectError(Post("/api/sessions", R"({"seed":"x"})"), 400, "bad_type");
+  ExpectError(Post("/api/sessions", "{nope"), 400, "bad_json");
+  ExpectError(Post("/api/sessions", R"({"params":{"adrc.roll.beta1":-1}})"), 422, "invalid_params");
+  const std::string id = CreateSession(R"({"id":"named-1","realtime":false})");
+  EXPECT_EQ(id, "named-1");
+  ExpectError(Post("/api/sessions", R"({"id":"named-1"})"), 409, "conflict");
+  Delete("/api/sessions/named-1");
+}
+
+TEST_F(ServerTest, SessionLimitGives503) {
+  std::vector<std::string> ids;
+  for (int i = 0; i < 20; ++i) {
+    auto r = Post("/api/sessions", R"({"realtime":false})");
+    ASSERT_TRUE(r);
+    if (r->status == 503) {
+      ExpectError(r, 503, "limit_reached");
+      break;
+    }
+    ASSERT_EQ(r->status, 201);
+    ids.push_back(Json::parse(r->body)["id"]);
+  }
+  EXPECT_LT(ids.size(), 20u);
+  EXPECT_EQ(GetJson("/api/health")["status"], "ok");
+  for (const auto& id : ids) Delete("/api/sessions/" + id);
+}
+
+// --- params, reference, disturbances, control ------------------------------------------------
+
+TEST_F(ServerTest, PatchParamsIsAllOrNothing) {
+  const std::string id = CreateSession(R"({"realtime":false})");
+  const std::string base = "/api/sessions/" + id + "/params";
+  auto value = [&](const std::string& key) {
+    for (const auto& p : GetJson(base))
+      if (p["key"] == key) return p["value"].get<double>();
+    ADD_FAILURE() << key;
+    return 0.0;
+  };
+  const double before = value("adrc.roll.beta2");
+  auto bad = Patch(base, R"({"adrc.roll.beta2": 350, "adrc.roll.beta1": -5, "nope": 1})");
+  ExpectError(bad, 422, "invalid_params");
+  Json err = Json::parse(bad->body)["error"];
+  EXPECT_EQ(err["errors"].size(), 2u);
+  EXPECT_EQ(value("adrc.roll.beta2"), before);  // nothing changed
+  auto ok = Patch(base, R"({"adrc.roll.beta2": 350, "adrc.roll.beta1": 40})");
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 200) << ok->body;
+  EXPECT_EQ(value("adrc.roll.beta2"), 350);
+  EXPECT_EQ(value("adrc.roll.beta1"), 40);
+  ExpectError(Patch(base, "[]"), 400, "bad_type");
+  ExpectError(Patch("/api/sessions/zzz/params", "{}"), 404, "not_found");
+  Delete("/api/sessions/" + id);
+}
+
+TEST_F(ServerTest, ReferenceSubsetKeepsOtherAxes) {
+  const std::string id = CreateSession(R"({"realtime":false})");
+  auto r = Post("/api/sessions/" + id + "/reference", R"({"z": 2.5})");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
+  Json snap = GetJson("/api/sessions/" + id);
+  EXPECT_DOUBLE_EQ(snap["reference"]["z"], 2.5);
+  EXPECT_DOUBLE_EQ(snap["reference"]["x"], 4.0);  // paper-4.1 target kept
+  ExpectError(Post("/api/sessions/" + id + "/reference", R"({"z": "high"})"), 400, "bad_type");
+  ExpectError(Post("/api/sessions/" + id + "/reference", R"({"z": 1e7})"), 422, "out_of_range");
+  Delete("/api/sessions/" + id);
+}
+
+TEST_F(ServerTest, DisturbancesAddListDeleteClearAndLimit) {
+  const std::string id = CreateSession(R"({"realtime":false})");
+  const std::string base = "/api/sessions/" + id + "/disturbances";
+  auto a = Post(base, R"({"kind":"step","channel":"roll","magnitude":1,"start":0.5})");
+  ASSERT_TRUE(a);
+  ASSERT_EQ(a->status, 201) << a->body;
+  const auto did = Json::parse(a->body)["id"].get<std::uint64_t>();
+  Json list = GetJson(base);
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0]["kind"], "step");
+  EXPECT_TRUE(list[0]["duration"].is_null());
+  ExpectError(Post(base, R"({"kind":"step"})"), 422, "invalid");
+  ExpectError(Post(base, R"({"kind":"step","channel":"roll","duration":-1})"), 422, "out_of_range");
+  ExpectError(Delete(base + "/999"), 404, "not_found");
+  auto d = Delete(base + "/" + std::to_string(did));
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->status, 200);
+  EXPECT_EQ(GetJson(base).size(), 0u);
+  for (int i = 0; i < 8; ++i)
+    ASSERT_EQ(Post(base, R"({"kind":"sine","channel":"x"})")->status, 201);
+  ExpectError(Post(base, R"({"kind":"sine","channel":"x"})"), 503, "limit_reached");
+  auto c = Delete(base);
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->status, 200);
+  EXPECT_EQ(GetJson(base).size(), 0u);
+  Delete("/api/sessions/" + id);
+}
+
+TEST_F(ServerTest, ControlPauseStepResumeTimeScaleLoad) {
+  const std::string id = CreateSession(R"({"realtime":false})");
+  const std::string ctl = "/api/sessions/" + id + "/control";
+  Json snap = GetJson("/api/sessions/" + id);
+  EXPECT_EQ(snap["status"], "paused");
+  EXPECT_EQ(snap["t"], 0.0);
+  auto s = Post(ctl, R"({"action":"step","steps":100})");
+  ASSERT_TRUE(s);
+  ASSERT_EQ(s->status, 200) << s->body;
+  EXPECT_NEAR(Json::parse(s->body)["t"].get<double>(), 0.1, 1e-9);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_NEAR(GetJson("/api/sessions/" + id)["t"].get<double>(), 0.1, 1e-9);  // paused: still
+  ASSERT_EQ(Post(ctl, R"({"action":"resume","time_scale":2})")->status, 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  snap = GetJson("/api/sessions/" + id);
+  EXPECT_EQ(snap["status"], "running");
+  EXPECT_EQ(snap["time_scale"], 2.0);
+  EXPECT_GT(snap["t"].get<double>(), 0.3);
+  ASSERT_EQ(Post(ctl, R"({"action":"pause"})")->status, 200);
+  ASSERT_EQ(Post(ctl, R"({"action":"reset"})")->status, 200);
+  snap = GetJson("/api/sessions/" + id);
+  EXPECT_EQ(snap["t"], 0.0);
+  EXPECT_EQ(snap["status"], "paused");
+  auto l =
+      Post(ctl, R"({"action":"load","scenario":"paper-4.2","controllers":["pid-adrc","smc"]})");
+  ASSERT_TRUE(l);
+  ASSERT_EQ(l->status, 200) << l->body;
+  snap = GetJson("/api/sessions/" + id);
+  EXPECT_EQ(snap["scenario"], "paper-4.2");
+  EXPECT_EQ(snap["vehicles"].size(), 2u);
+  ExpectError(Post(ctl, R"({"action":"fly"})"), 422, "invalid");
+  ExpectError(Post(ctl, R"({"time_scale":50})"), 422, "out_of_range");
+  ExpectError(Post(ctl, R"({"action":"step","steps":100000000})"), 422, "out_of_range");
+  Delete("/api/sessions/" + id);
+}
+
+// --- history and batch ------------------------------------------------------------------------
+
+TEST_F(ServerTest, HistoryCsvParsesWithDocumentedColumns) {
+  const std::string id = CreateSession(R"({"realtime":false,"controllers":["pid-adrc","ladrc"]})");
+  ASSERT_EQ(Post("/api/sessions/" + id + "/control", R"({"action":"step","steps":1000})")->status,
+            200);
+  auto r = Get("/api/sessions/" + id + "/history?format=csv");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200);
+  EXPECT_EQ(r->get_header_value("Content-Type").rfind("text/csv", 0), 0u);
+  std::stringstream ss(r->body);
+  std::string line;
+  std::getline(ss, line);
+  std::string expected = "t,controller";
+  for (std::size_t c = 1; c < SampleColumns().size(); ++c) expected += "," + SampleColumns()[c];
+  EXPECT_EQ(line, expected);
+  std::map<std::string, std::vector<double>> times;
+  while (std::getline(ss, line)) {
+    const auto c1 = line.find(',');
+    const auto c2 = line.find(',', c1 + 1);
+    times[line.substr(c1 + 1, c2 - c1 - 1)].push_back(std::stod(line.substr(0, c1)));
+  }
+  ASSERT_EQ(times.size(), 2u);
+  for (const auto& [ctl, ts] : times) {
+    EXPECT_EQ(ts.size(), 101u) << ctl;  // t = 0, 0.01, ..., 1.0
+    for (std::size_t i = 1; i < ts.size(); ++i) EXPECT_GT(ts[i], ts[i - 1]);
+  }
+  Json j = GetJson("/api/sessions/" + id + "/history?since=0.5");
+  EXPECT_EQ(j["vehicles"][0]["series"]["t"].size(), 50u);
+  ExpectError(Get("/api/sessions/" + id + "/history?format=xml"), 400, "bad_request");
+  ExpectError(Get("/api/sessions/" + id + "/history?since=abc"), 400, "bad_request");
+  Delete("/api/sessions/" + id);
+}
+
+TEST_F(ServerTest, SimulateJsonAndCsv) {
+  auto r = Post("/api/simulate",
+                R"({"scenario":"paper-4.1","controllers":["pid-adrc","smc"],"duration":3,
+                    "sample_period":0.05,"disturbances":[{"kind":"step","channel":"roll",
+                    "magnitude":0.5,"start":1}]})");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body.substr(0, 300);
+  EXPECT_EQ(r->body.find("nan"), std::string::npos);
+  Json j = Json::parse(r->body);
+  EXPECT_DOUBLE_EQ(j["duration"], 3.0);
+  ASSERT_EQ(j["vehicles"].size(), 2u);
+  EXPECT_EQ(j["vehicles"][0]["series"]["t"].size(), 61u);
+  EXPECT_TRUE(j["vehicles"][1]["metrics"]["z"].contains("overshoot"));
+  auto c = Client().Post("/api/simulate?format=csv", R"({"duration":1,"sample_period":0.1})",
+                         "application/json");
+  ASSERT_TRUE(c);
+  ASSERT_EQ(c->status, 200);
+  EXPECT_EQ(c->body.rfind("t,controller,x,", 0), 0u);
+  ExpectError(Post("/api/simulate", R"({"duration":100000})"), 422, "out_of_range");
+  ExpectError(Post("/api/simulate", R"({"disturbances":[{"kind":"step","channel":"w"}]})"), 422,
+              "invalid");
+}
+
+// --- streaming --------------------------------------------------------------------------------
+
+TEST_F(ServerTest, FramesAt60HzWithIncreasingIdAndWallClockTime) {
+  int status = 0;
+  auto events = ReadEvents(Port(), "/api/sessions/default/events", 1.2, {}, &status);
+  std::vector<SseEvent> frames;
+  for (const auto& e : events)
+    if (e.event == "frame") frames.push_back(e);
+  ASSERT_GT(frames.size(), 20u);
+  const double span = std::chrono::duration<double>(frames.back().at - frames[1].at).count();
+  const double rate = static_cast<double>(frames.size() - 2) / span;
+  EXPECT_GT(rate, 40.0);
+  EXPECT_LT(rate, 80.0);
+  for (std::size_t i = 1; i < frames.size(); ++i)
+    EXPECT_GT(std::stoull(frames[i].id), std::stoull(frames[i - 1].id));
+  const Json first = Json::parse(frames[1].data), last = Json::parse(frames.back().data);
+  EXPECT_EQ(last["seq"].get<std::uint64_t>(), std::stoull(frames.back().id));
+  const double sim = last["t"].get<double>() - first["t"].get<double>();
+  EXPECT_NEAR(sim / span, 1.0, 0.2);  // sim time advances at wall speed
+  EXPECT_GT(last["rtf"].get<double>(), 0.7);
+  // Samples since the previous frame: about 100 Hz / 60 Hz per frame, none lost.
+  std::size_t n = 0;
+  for (std::size_t i = 2; i < frames.size(); ++i)
+    n += Json::parse(frames[i].data)["samples"][0]["t"].size();
+  EXPECT_NEAR(static_cast<double>(n), sim / 0.01, 3.0);
+}
+
+TEST_F(ServerTest, ParamChangeAndDisturbanceAppearInNextEvents) {
+  const std::string id = CreateSession(R"({})");
+  std::thread poke([id] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    Patch("/api/sessions/" + id + "/params", R"({"adrc.roll.k1": 7.5})");
+    Post("/api/sessions/" + id + "/disturbances",
+         R"({"kind":"step","channel":"roll","magnitude":0.25})");
+  });
+  bool saw_params = false, saw_dist = false;
+  ReadEvents(Port(), "/api/sessions/" + id + "/events", 5.0, [&](const auto& evs) {
+    const auto& e = evs.empty() ? SseEvent{} : evs.back();
+    if (e.event == "params") {
+      Json j = Json::parse(e.data);
+      saw_params = saw_params || j["values"]["adrc.roll.k1"] == 7.5;
+    }
+    if (e.event == "frame" && saw_params) {
+      Json j = Json::parse(e.data);
+      saw_dist = saw_dist ||
+                 (j["disturbances"].size() == 1 && j["vehicles"][0]["disturbance"]["roll"] == 0.25);
+    }
+    return saw_params && saw_dist;
+  });
+  poke.join();
+  EXPECT_TRUE(saw_params);
+  EXPECT_TRUE(saw_dist);
+  Delete("/api/sessions/" + id);
+}
+
+TEST_F(ServerTest, StatusEventOnPauseAndStreamEndsOnDelete) {
+  const std::string id = CreateSession(R"({})");
+  std::thread poke([id] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    Post("/api/sessions/" + id + "/control", R"({"action":"pause"})");
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    Delete("/api/sessions/" + id);
+  });
+  const auto t0 = Clock::now();
+  auto events = ReadEvents(Port(), "/api/sessions/" + id + "/events", 5.0);
+  poke.join();
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 3.0);  // ended by delete
+  bool paused = false;
+  for (const auto& e : events)
+    paused = paused || (e.event == "status" && Json::parse(e.data)["status"] == "paused");
+  EXPECT_TRUE(paused);
+}
+
+TEST_F(ServerTest, ConcurrentStreamsAllReceiveFrames) {
+  std::vector<std::thread> threads;
+  std::vector<std::size_t> counts(4, 0);
+  for (int i = 0; i < 4; ++i) {
+    threads.emplace_back(
+        [&, i] { counts[i] = ReadEvents(Port(), "/api/sessions/default/events", 0.8).size(); });
+  }
+  // REST keeps answering while the streams are open.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_EQ(GetJson("/api/health")["status"], "ok");
+  for (auto& t : threads) t.join();
+  for (auto c : counts) EXPECT_GT(c, 20u);
+}
+
+TEST_F(ServerTest, DivergenceStopsWithReasonAndResetRecovers) {
+  // b0 far below the plant's true gain makes the roll loop unstable (flips within ~1 s).
+  const std::string id = CreateSession(R"({"params":{"adrc.roll.b0":0.1}})");
+  const std::string base = "/api/sessions/" + id;
+  Json snap;
+  for (int i = 0; i < 60; ++i) {
+    snap = GetJson(base);
+    if (snap["status"] == "diverged") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(snap["status"], "diverged");
+  EXPECT_TRUE(snap["reason"].is_string());
+  const std::string body = Get(base)->body;
+  EXPECT_EQ(body.find("nan"), std::string::npos);
+  EXPECT_EQ(body.find("inf"), std::string::npos);
+  const double t = snap["t"];
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(GetJson(base)["t"].get<double>(), t);  // stopped itself
+  ExpectError(Post(base + "/control", R"({"action":"resume"})"), 409, "conflict");
+  ASSERT_EQ(Patch(base + "/params", R"({"adrc.roll.b0":2})")->status, 200);
+  ASSERT_EQ(Post(base + "/control", R"({"action":"reset"})")->status, 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  snap = GetJson(base);
+  EXPECT_EQ(snap["status"], "running");
+  EXPECT_GT(snap["t"].get<double>(), 1.0);
+  Delete(base);
+}
+
+// --- hardening --------------------------------------------------------------------------------
+
+TEST_F(ServerTest, HostHeaderIsChecked) {
+  auto r = Client().Get("/api/health", {{"Host", "evil.example:" + std::to_string(Port())}});
+  ExpectError(r, 421, "misdirected_request");
+  auto ok = Client().Get("/api/health", {{"Host", "localhost:" + std::to_string(Port())}});
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 200);
+  ServerOptions opt;
+  EXPECT_FALSE(HttpServer::HostAllowed("127.0.0.1:9999", opt, 8080));
+  EXPECT_TRUE(HttpServer::HostAllowed("[::1]:8080", opt, 8080));
+  EXPECT_FALSE(HttpServer::HostAllowed("192.168.1.2:8080", opt, 8080));
+  opt.bind = "0.0.0.0";
+  EXPECT_TRUE(HttpServer::HostAllowed("192.168.1.2:8080", opt, 8080));
+  EXPECT_FALSE(HttpServer::HostAllowed("rebind.example:8080", opt, 8080));
+}
+
+TEST_F(ServerTest, BodyRules) {
+  ExpectError(Client().Post("/api/simulate", "{}", "text/plain"), 415, "unsupported_media_type");
+  ExpectError(Client().Post("/api/simulate", std::string(300 * 1024, ' '), "application/json"), 413,
+              "payload_too_large");
+  // A chunked body is refused before it is read (raw socket: httplib's client would fail
+  // writing the rest of the body once the server has answered and closed).
+  const std::string reply = RawExchange(
+      Port(), "POST /api/simulate HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(Port()) +
+                  "\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"
+                  "5\r\nhello\r\n");
+  EXPECT_EQ(reply.rfind("HTTP/1.1 411", 0), 0u) << reply;
+  EXPECT_NE(reply.find("length_required"), std::string::npos);
+}
+
+// --- separate servers: stream cap and shutdown ------------------------------------------------
+
+TEST(ServerLimits, StreamCapGives503WhileRestAnswers) {
+  ServerOptions opt;
+  opt.port = 0;
+  opt.max_streams = 2;
+  opt.threads = 8;
+  HttpServer server(opt);
+  ASSERT_TRUE(server.Start());
+  std::atomic<bool> quit{false};
+  std::vector<std::thread> readers;
+  for (int i = 0; i < 2; ++i) {
+    readers.emplace_back([&] {
+      ReadEvents(server.port(), "/api/sessions/default/events", 10.0,
+                 [&](const auto&) { return quit.load(); });
+    });
+  }
+  for (int i = 0; i < 200 && server.api().open_streams < 2; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(server.api().open_streams.load(), 2u);
+  httplib::Client cli("127.0.0.1", server.port());
+  auto r = cli.Get("/api/sessions/default/events");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 503);
+  EXPECT_NE(r->body.find("limit_reached"), std::string::npos);
+  auto h = cli.Get("/api/health");
+  ASSERT_TRUE(h);
+  EXPECT_EQ(h->status, 200);
+  quit = true;
+  for (auto& t : readers) t.join();
+  for (int i = 0; i < 200 && server.api().open_streams > 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(server.api().open_streams.load(), 0u);  // released when clients go
+}
+
+TEST(ServerLimits, CleanShutdownWithOpenStreams) {
+  ServerOptions opt;
+  opt.port = 0;
+  auto server = std::make_unique<HttpServer>(opt);
+  ASSERT_TRUE(server->Start());
+  const int port = server->port();
+  std::vector<std::thread> readers;
+  for (int i = 0; i < 3; ++i)
+    readers.emplace_back([port] { ReadEvents(port, "/api/sessions/default/events", 20.0); });
+  for (int i = 0; i < 200 && server->api().open_streams < 3; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(server->api().open_streams.load(), 3u);
+  const auto t0 = Clock::now();
+  server->Stop();
+  const double stop_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  EXPECT_LT(stop_s, 1.0);
+  for (auto& t : readers) t.join();  // the streams ended
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 3.0);
+}
+
+}  // namespace
+}  // namespace quadlab
