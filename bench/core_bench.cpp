@@ -21,7 +21,8 @@ using namespace quadlab;
 constexpr int kFlightSteps = 20000;  // 20 s at h = 1 ms
 constexpr double kH = 0.001;
 
-// AnyController::Update + ApplyActuatorLimits + Rk4Step: the bare closed-loop step.
+// AnyController::Update + ApplyActuatorLimits + Rk4Step: the bare closed-loop step, written as
+// Simulation::Step does it (the attitude trig computed once for controller and first stage).
 void CppStep(benchmark::State& st, ControllerKind kind) {
   const Params params;
   AnyController c(kind);
@@ -36,8 +37,9 @@ void CppStep(benchmark::State& st, ControllerKind kind) {
       s = State{};
       c.Reset(params, s);
     }
-    const Input u = ApplyActuatorLimits(params.plant, c.Update(params, s, ref, kH).u);
-    s = Rk4Step(params.plant, s, u, d, kH);
+    const AttitudeTrig tr = TrigOf(s);
+    const Input u = ApplyActuatorLimits(params.plant, c.Update(params, s, tr, ref, kH).u);
+    s = Rk4Step(params.plant, s, Derivative(params.plant, s, tr, u, d), u, d, kH);
     benchmark::DoNotOptimize(s);
   }
   st.counters["final_x"] = s.x;  // sanity: not optimised away, still flying

@@ -45,8 +45,10 @@ int main(int argc, char** argv) {
         s = State{};
         c.Reset(params, s);
       }
-      const Input u = ApplyActuatorLimits(params.plant, c.Update(params, s, ref, 0.001).u);
-      s = Rk4Step(params.plant, s, u, Disturbance{}, 0.001);
+      const AttitudeTrig tr = TrigOf(s);  // as Simulation::Step: shared with the first stage
+      const Input u = ApplyActuatorLimits(params.plant, c.Update(params, s, tr, ref, 0.001).u);
+      const State k1 = Derivative(params.plant, s, tr, u, Disturbance{});
+      s = Rk4Step(params.plant, s, k1, u, Disturbance{}, 0.001);
       sum += s.x;
     }
   } else {

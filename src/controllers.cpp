@@ -68,8 +68,8 @@ double Pid::Update(const PidGains& g, double e, double de, double h, double out_
 // Eq. 11-13 and the robust inverse (DESIGN.md §3): desired accelerations from PID, U1 with
 // gravity and drag feed-forward, then roll and pitch set-points from the x and y equations
 // combined so that no division by cos(psi) or sin(psi) occurs.
-void PositionLoop::Update(const Params& p, const State& s, const Reference& ref, double h,
-                          ControllerOutput& out) {
+void PositionLoop::Update(const Params& p, const State& s, const AttitudeTrig& tr,
+                          const Reference& ref, double h, ControllerOutput& out) {
   const PlantParams& pp = p.plant;
   const OuterLoopParams& op = p.pid;
   const double a_lat_max = pp.g * std::tan(op.tilt_max);
@@ -81,13 +81,13 @@ void PositionLoop::Update(const Params& p, const State& s, const Reference& ref,
   out.az_cmd = az;
 
   // Eq. 13 (with the integral term of Eq. 11 kept): the same thrust factor as the plant.
-  const double zf = std::max(VerticalThrustFactor(pp, s.roll, s.pitch, s.yaw), 0.2);
+  const double zf = std::max(VerticalThrustFactor(pp, tr), 0.2);
   const double u1 = std::clamp((az + pp.g + pp.K3 * s.vz / pp.m) / zf, 0.0, op.u1_max);
   out.u.u1 = u1;
 
   const double axp = ax + pp.K1 * s.vx / pp.m;
   const double ayp = ay + pp.K2 * s.vy / pp.m;
-  const double spsi = std::sin(s.yaw), cpsi = std::cos(s.yaw);
+  const double spsi = tr.spsi, cpsi = tr.cpsi;
   double roll_d = 0, pitch_d = 0;
   if (u1 > 1e-6) {
     roll_d = std::asin(std::clamp((axp * spsi - ayp * cpsi) / u1, -1.0, 1.0));
@@ -113,10 +113,10 @@ void PidAdrcController::Reset(const Params&, const State& s) {
   }
 }
 
-ControllerOutput PidAdrcController::Update(const Params& p, const State& s, const Reference& ref,
-                                           double h) {
+ControllerOutput PidAdrcController::Update(const Params& p, const State& s, const AttitudeTrig& tr,
+                                           const Reference& ref, double h) {
   ControllerOutput out;
-  outer_.Update(p, s, ref, h, out);
+  outer_.Update(p, s, tr, ref, h, out);
   const double y[3] = {s.roll, s.pitch, s.yaw};
   const double r[3] = {out.roll_ref, out.pitch_ref, out.yaw_ref};
   double u[3];
@@ -151,8 +151,8 @@ ControllerOutput PidAdrcController::Update(const Params& p, const State& s, cons
 
 void SmcController::Reset(const Params&, const State&) {}
 
-ControllerOutput SmcController::Update(const Params& p, const State& s, const Reference& ref,
-                                       double) {
+ControllerOutput SmcController::Update(const Params& p, const State& s, const AttitudeTrig& tr,
+                                       const Reference& ref, double) {
   const PlantParams& pp = p.plant;
   const SmcParams& c = p.smc;
   ControllerOutput out;
@@ -160,7 +160,7 @@ ControllerOutput SmcController::Update(const Params& p, const State& s, const Re
   // Altitude: e = z_d - z, S_z = k1 e + de; U1 from the reaching law and V = e^2/2 + S^2/2.
   const double ez = ref.z - s.z, dez = ref.vz - s.vz;
   const double sz = c.k1 * ez + dez;
-  const double zf = std::max(VerticalThrustFactor(pp, s.roll, s.pitch, s.yaw), 0.2);
+  const double zf = std::max(VerticalThrustFactor(pp, tr), 0.2);
   const double u1 = std::clamp((c.eps1 * Switch(sz, c.boundary) + c.alpha1 * sz + c.k1 * dez +
                                 ref.az + pp.g + pp.K3 * s.vz / pp.m + ez) /
                                    zf,
@@ -176,8 +176,8 @@ ControllerOutput SmcController::Update(const Params& p, const State& s, const Re
   // f1 = U1 A(psi_d) g(x3) + drag, B = df1/dx3 = U1 A J, J = dg/dx3; S = c1 e1 + c2 e2 + c3 e3 + e4
   // with e3, e4 the acceleration and jerk errors; dS/dt = R + B U = -M sgn(S) - lambda S.
   const double cpd = std::cos(ref.yaw), spd = std::sin(ref.yaw);
-  const double sth = std::sin(s.pitch), cth = std::cos(s.pitch);
-  const double sph = std::sin(s.roll), cph = std::cos(s.roll);
+  const double sth = tr.sth, cth = tr.cth;
+  const double sph = tr.sphi, cph = tr.cphi;
   const double gx = sth * cph, gy = sph;
   const double dxm = -pp.K1 / pp.m, dym = -pp.K2 / pp.m;  // D = df1/dx2
   const double f1x = u1 * (cpd * gx + spd * gy) + dxm * s.vx;
@@ -233,9 +233,10 @@ void CascadedPidController::Reset(const Params&, const State&) {
 }
 
 ControllerOutput CascadedPidController::Update(const Params& p, const State& s,
-                                               const Reference& ref, double h) {
+                                               const AttitudeTrig& tr, const Reference& ref,
+                                               double h) {
   ControllerOutput out;
-  outer_.Update(p, s, ref, h, out);
+  outer_.Update(p, s, tr, ref, h, out);
   const double e[3] = {out.roll_ref - s.roll, out.pitch_ref - s.pitch, WrapPi(out.yaw_ref - s.yaw)};
   const double rate[3] = {s.p, s.q, s.r};
   double u[3];
@@ -257,10 +258,10 @@ void LadrcController::Reset(const Params&, const State& s) {
   }
 }
 
-ControllerOutput LadrcController::Update(const Params& p, const State& s, const Reference& ref,
-                                         double h) {
+ControllerOutput LadrcController::Update(const Params& p, const State& s, const AttitudeTrig& tr,
+                                         const Reference& ref, double h) {
   ControllerOutput out;
-  outer_.Update(p, s, ref, h, out);
+  outer_.Update(p, s, tr, ref, h, out);
   const double y[3] = {s.roll, s.pitch, s.yaw};
   const double r[3] = {out.roll_ref, out.pitch_ref, out.yaw_ref};
   double u[3];
@@ -295,9 +296,9 @@ void AnyController::Reset(const Params& p, const State& s) {
   std::visit([&](auto& c) { c.Reset(p, s); }, impl_);
 }
 
-ControllerOutput AnyController::Update(const Params& p, const State& s, const Reference& ref,
-                                       double h) {
-  return std::visit([&](auto& c) { return c.Update(p, s, ref, h); }, impl_);
+ControllerOutput AnyController::Update(const Params& p, const State& s, const AttitudeTrig& tr,
+                                       const Reference& ref, double h) {
+  return std::visit([&](auto& c) { return c.Update(p, s, tr, ref, h); }, impl_);
 }
 
 }  // namespace quadlab

@@ -63,7 +63,12 @@ class PositionLoop {
   void Reset() { px_.Reset(); py_.Reset(); pz_.Reset(); }
   /// Fills out.u.u1, out.roll_ref, out.pitch_ref, out.yaw_ref, out.a*_cmd.
   void Update(const Params& p, const State& s, const Reference& ref, double h,
-              ControllerOutput& out);
+              ControllerOutput& out) {
+    Update(p, s, TrigOf(s), ref, h, out);
+  }
+  /// The same with tr = TrigOf(s) already computed.
+  void Update(const Params& p, const State& s, const AttitudeTrig& tr, const Reference& ref,
+              double h, ControllerOutput& out);
 
  private:
   Pid px_, py_, pz_;
@@ -73,7 +78,12 @@ class PositionLoop {
 class PidAdrcController {
  public:
   void Reset(const Params& p, const State& s);
-  ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h);
+  ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h) {
+    return Update(p, s, TrigOf(s), ref, h);
+  }
+  /// The same with tr = TrigOf(s) already computed (shared with the plant's first RK4 stage).
+  ControllerOutput Update(const Params& p, const State& s, const AttitudeTrig& tr,
+                          const Reference& ref, double h);
 
  private:
   PositionLoop outer_;
@@ -89,14 +99,24 @@ class PidAdrcController {
 class SmcController {
  public:
   void Reset(const Params& p, const State& s);
-  ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h);
+  ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h) {
+    return Update(p, s, TrigOf(s), ref, h);
+  }
+  /// The same with tr = TrigOf(s) already computed (shared with the plant's first RK4 stage).
+  ControllerOutput Update(const Params& p, const State& s, const AttitudeTrig& tr,
+                          const Reference& ref, double h);
 };
 
 /// Baseline: the same position loop, PID on attitude.
 class CascadedPidController {
  public:
   void Reset(const Params& p, const State& s);
-  ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h);
+  ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h) {
+    return Update(p, s, TrigOf(s), ref, h);
+  }
+  /// The same with tr = TrigOf(s) already computed (shared with the plant's first RK4 stage).
+  ControllerOutput Update(const Params& p, const State& s, const AttitudeTrig& tr,
+                          const Reference& ref, double h);
 
  private:
   PositionLoop outer_;
@@ -107,7 +127,12 @@ class CascadedPidController {
 class LadrcController {
  public:
   void Reset(const Params& p, const State& s);
-  ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h);
+  ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h) {
+    return Update(p, s, TrigOf(s), ref, h);
+  }
+  /// The same with tr = TrigOf(s) already computed (shared with the plant's first RK4 stage).
+  ControllerOutput Update(const Params& p, const State& s, const AttitudeTrig& tr,
+                          const Reference& ref, double h);
 
  private:
   PositionLoop outer_;
@@ -121,7 +146,12 @@ class AnyController {
   explicit AnyController(ControllerKind k);
   ControllerKind kind() const { return kind_; }
   void Reset(const Params& p, const State& s);
-  ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h);
+  ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h) {
+    return Update(p, s, TrigOf(s), ref, h);
+  }
+  /// The same with tr = TrigOf(s) already computed (shared with the plant's first RK4 stage).
+  ControllerOutput Update(const Params& p, const State& s, const AttitudeTrig& tr,
+                          const Reference& ref, double h);
 
  private:
   ControllerKind kind_;

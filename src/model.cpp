@@ -26,10 +26,15 @@ double At(const Disturbance& d, Channel c) { return At(const_cast<Disturbance&>(
 // is a thrust through the nominal mass acting on the true mass m (1 + dm), and the true drag
 // coefficients are Ki (1 + dK). With dI = dm = dK = 0 this is exactly the paper's Eq. 1.
 State Derivative(const PlantParams& pp, const State& s, const Input& u, const Disturbance& d) {
-  const double sphi = std::sin(s.roll), cphi = std::cos(s.roll);
-  const double sth = std::sin(s.pitch), cth = std::cos(s.pitch);
-  const double spsi = std::sin(s.yaw), cpsi = std::cos(s.yaw);
-  const double zf = cphi * (pp.literal_z != 0 ? cpsi : cth);
+  return Derivative(pp, s, TrigOf(s), u, d);
+}
+
+// Trig once per evaluation (three sincos), or none when the caller already has it (the
+// controller of the same step needs the same values: Simulation::Step).
+State Derivative(const PlantParams& pp, const State& s, const AttitudeTrig& t, const Input& u,
+                 const Disturbance& d) {
+  const double sphi = t.sphi, cphi = t.cphi, sth = t.sth, spsi = t.spsi, cpsi = t.cpsi;
+  const double zf = VerticalThrustFactor(pp, t);
   const double k = 1.0 + pp.dI;  // true / nominal inertia
   const double I1 = pp.I1 * k, I2 = pp.I2 * k, I3 = pp.I3 * k;
   const double km = 1.0 + pp.dm;  // true / nominal mass

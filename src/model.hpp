@@ -56,8 +56,39 @@ inline double VerticalThrustFactor(const PlantParams& pp, double roll, double pi
   return std::cos(roll) * (pp.literal_z != 0 ? std::cos(yaw) : std::cos(pitch));
 }
 
+/// sin and cos of the three Euler angles of one state. The step computes them once (sincos) and
+/// hands them to the controller and to the first RK4 stage, which see the very same state.
+struct AttitudeTrig {
+  double sphi, cphi, sth, cth, spsi, cpsi;
+};
+
+inline void SinCos(double a, double& s, double& c) {
+#if defined(__GNUC__)
+  __builtin_sincos(a, &s, &c);  // one call, the same values as sin(a) and cos(a)
+#else
+  s = std::sin(a);
+  c = std::cos(a);
+#endif
+}
+
+inline AttitudeTrig TrigOf(const State& s) {
+  AttitudeTrig t;
+  SinCos(s.roll, t.sphi, t.cphi);
+  SinCos(s.pitch, t.sth, t.cth);
+  SinCos(s.yaw, t.spsi, t.cpsi);
+  return t;
+}
+
+/// VerticalThrustFactor from the precomputed trig of the state.
+inline double VerticalThrustFactor(const PlantParams& pp, const AttitudeTrig& t) {
+  return t.cphi * (pp.literal_z != 0 ? t.cpsi : t.cth);
+}
+
 /// Time derivative of the state, Eq. 1 with l*K4, l*K5 and the true inertia (docs/model.md).
 State Derivative(const PlantParams& pp, const State& s, const Input& u, const Disturbance& d);
+/// The same with t = TrigOf(s) already known.
+State Derivative(const PlantParams& pp, const State& s, const AttitudeTrig& t, const Input& u,
+                 const Disturbance& d);
 
 /// One fixed RK4 step of length h (s); input and disturbance are held over the step.
 State Rk4Step(const PlantParams& pp, const State& s, const Input& u, const Disturbance& d,

@@ -155,9 +155,11 @@ bool Simulation::Step() {
   const PlantParams& pp = params_.plant;
   for (std::size_t i = 0; i < vehicles_.size(); ++i) {
     Vehicle& v = vehicles_[i];
-    v.out = v.controller.Update(params_, v.state, ref, h);
+    // Trig of the attitude once: the controller and the first RK4 stage see the same state.
+    const AttitudeTrig tr = TrigOf(v.state);
+    v.out = v.controller.Update(params_, v.state, tr, ref, h);
     v.out.u = ApplyActuatorLimits(pp, v.out.u);
-    const State k1 = Derivative(pp, v.state, v.out.u, d);
+    const State k1 = Derivative(pp, v.state, tr, v.out.u, d);
     const double ua[3] = {v.out.u.u2, v.out.u.u3, v.out.u.u4};
     const double acc[3] = {k1.p, k1.q, k1.r};
     for (int a = 0; a < 3; ++a) v.f_true[a] = acc[a] - EsoInputGain(params_, v.kind, a) * ua[a];
