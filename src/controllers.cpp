@@ -72,7 +72,11 @@ void PositionLoop::Update(const Params& p, const State& s, const AttitudeTrig& t
                           const Reference& ref, double h, ControllerOutput& out) {
   const PlantParams& pp = p.plant;
   const OuterLoopParams& op = p.pid;
-  const double a_lat_max = pp.g * std::tan(op.tilt_max);
+  if (op.tilt_max != tilt_max_) {
+    tilt_max_ = op.tilt_max;
+    tan_tilt_max_ = std::tan(op.tilt_max);
+  }
+  const double a_lat_max = pp.g * tan_tilt_max_;
   const double ax = ref.ax + px_.Update(op.x, ref.x - s.x, ref.vx - s.vx, h, a_lat_max);
   const double ay = ref.ay + py_.Update(op.y, ref.y - s.y, ref.vy - s.vy, h, a_lat_max);
   const double az = ref.az + pz_.Update(op.z, ref.z - s.z, ref.vz - s.vz, h, op.u1_max - pp.g);

@@ -72,6 +72,8 @@ class PositionLoop {
 
  private:
   Pid px_, py_, pz_;
+  // tan(tilt_max), memoised: it depends on a parameter only (recomputed when that changes).
+  double tilt_max_{std::numeric_limits<double>::quiet_NaN()}, tan_tilt_max_{0};
 };
 
 /// The paper's controller: PID position loop, ADRC (TD + ESO + NLSEF) per attitude axis.
