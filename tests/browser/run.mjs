@@ -2,7 +2,7 @@
 // against a real `quadlab serve` started here on a free port.
 //
 //   node tests/browser/run.mjs --quadlab build/quadlab --web-root web --artifacts build/artifacts
-//        [--screenshot docs/screenshot.png] [--headed]
+//        [--screenshot docs/screenshot.png] [--paper-screenshot docs/figures/paper-view.png] [--headed]
 //
 // Prints one line per check and a closing `N passed, M failed`; exits non-zero on failure.
 import { spawn } from 'node:child_process';
@@ -238,6 +238,74 @@ await check('plots receive data from the frames\' samples', async () => {
   assert(frame.samples?.length, 'frames carry no samples');
   assert(dbg.received > 100, `only ${dbg.received} samples received`);
   await shot('dashboard.png');
+});
+
+await check('the Paper view runs §4.1 and §4.2 and draws Fig. 3–10 beside the metrics tables', async () => {
+  const simulated = [];
+  const onResponse = (r) => {
+    if (r.request().method() !== 'POST' || new URL(r.url()).pathname !== '/api/simulate') return;
+    let body = null;
+    try { body = JSON.parse(r.request().postData() || 'null'); } catch { /* reported below */ }
+    simulated.push({ status: r.status(), scenario: body?.scenario, controllers: (body?.controllers || []).join(',') });
+  };
+  page.on('response', onResponse);
+  const errorsBefore = consoleErrors.length;
+  const live = await api(port, 'GET', `/api/sessions/${SESSION}`);
+  try {
+    await page.click('#btn-mode-paper');
+    assert(await q(() => document.getElementById('live-view').hidden && !document.getElementById('paper-view').hidden),
+      'the Paper view did not replace the live view');
+    await until('two POST /api/simulate responses', () => (simulated.length >= 2 ? simulated : null), 60000, 100);
+    const scen = simulated.map((r) => r.scenario).sort().join(' ');
+    assert(scen === 'paper-4.1 paper-4.2', `simulated ${scen}`);
+    for (const r of simulated) {
+      assert(r.status === 200, `POST /api/simulate (${r.scenario}) answered ${r.status}`);
+      assert(r.controllers === 'pid-adrc,smc', `${r.scenario} ran ${r.controllers}`);
+    }
+    const dbg = await until('the Paper view to finish drawing', async () => {
+      const d = await q(() => window.quadlab.paper.debug());
+      return d.runs >= 1 && !d.busy ? d : null;
+    }, 60000, 200);
+    assert(Object.keys(dbg.errors).length === 0, `errors: ${JSON.stringify(dbg.errors)}`);
+    assert(await q(() => document.getElementById('paper-error').hidden), 'an error message is shown');
+    const figs = dbg.figures.map((f) => f.n).join(',');
+    assert(figs === '3,4,5,6,7,8,9,10', `figures ${figs}`);
+    const thin = dbg.figures.filter((f) => !(f.points > 100));
+    assert(thin.length === 0, `figures with ≤ 100 points: ${thin.map((f) => `Fig. ${f.n}: ${f.points}`).join(', ')}`);
+    const captions = await q(() => [...document.querySelectorAll('#paper-view figure[data-fig] figcaption q')].map((e) => e.textContent));
+    assert(captions.length === 8 && captions.every((c) => /Fig\. \d+/.test(c)), 'a figure lacks the paper\'s sentence');
+    for (const exp of ['4-1', '4-2']) {
+      const rows = await q((id) => {
+        const t = document.getElementById(`paper-metrics-${id}`);
+        return ['pid-adrc', 'smc'].map((c) => {
+          const trs = [...t.querySelectorAll(`tbody tr[data-controller="${c}"]`)];
+          return { c, rows: trs.length, numbers: trs.flatMap((tr) => [...tr.cells]).filter((td) => /^-?\d/.test(td.textContent)).length };
+        });
+      }, exp);
+      for (const r of rows) assert(r.rows >= 5 && r.numbers > 5, `§${exp} metrics: ${r.c} has ${r.rows} rows, ${r.numbers} numbers`);
+    }
+    const tilt = await q(() => document.querySelector('#paper-metrics-4-1 tr[data-controller="pid-adrc"][data-metric="max_tilt"]')?.cells.length);
+    assert(tilt, 'no max tilt row');
+    assert(await q(() => !!document.querySelector('#paper-metrics-4-2 tr[data-metric="recovery_time"]')), '§4.2 has no recovery time row');
+    await sleep(300);
+    assert(consoleErrors.length === errorsBefore, `console errors: ${consoleErrors.slice(errorsBefore).join(' | ')}`);
+    // The live session went on untouched.
+    const now = await api(port, 'GET', `/api/sessions/${SESSION}`);
+    assert(now.scenario === live.scenario && now.t > live.t, `live session: ${live.scenario} t=${live.t} -> ${now.scenario} t=${now.t}`);
+    await shot('paper-view.png');
+    // The whole view at 1280 px wide: a viewport as tall as the view's content.
+    const h = await q(() => document.querySelector('.topbar').offsetHeight + document.querySelector('.paper-bar').offsetHeight
+      + document.querySelector('.paper-scroll').scrollHeight + 4);
+    await page.setViewportSize({ width: 1280, height: Math.min(h, 6000) });
+    await sleep(400);
+    await shot('paper-view-full.png');
+    if (args['paper-screenshot']) await page.screenshot({ path: path.resolve(args['paper-screenshot']) });
+    await page.setViewportSize({ width: 1280, height: 800 });
+  } finally {
+    page.off('response', onResponse);
+    await page.click('#btn-mode-live').catch(() => {});
+  }
+  await until('the live plots to have data again', () => q(() => window.quadlab.plots.debug().plots.every((p) => p.hasData)), 5000);
 });
 
 // Pick a slider: an ADRC ESO gain if there is one (the issue's example), else the first one.

@@ -63,6 +63,8 @@ export class Api {
   /** Recorded samples since `since` (s): {vehicles: [{controller, series: {t: [...], ...}}]}. */
   history(since = 0) { return request('GET', `${this.base}/history?format=json&since=${since}`); }
   historyUrl(format) { return `${this.base}/history?format=${format}`; }
+  /** A batch run outside any session: {scenario, controllers, duration, seed, ...} → series + metrics. */
+  simulate(spec) { return request('POST', '/api/simulate', spec); }
   eventsUrl() { return `${this.base}/events`; }
 }
 

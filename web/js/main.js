@@ -6,6 +6,7 @@ import { ParamsPanel } from './params_panel.js';
 import { DisturbancePanel } from './disturbance_panel.js';
 import { FlightPanel } from './flight_panel.js';
 import { MetricsTable } from './metrics_table.js';
+import { PaperView } from './paper_view.js';
 import { fmt } from './units.js';
 
 const $ = (id) => document.getElementById(id);
@@ -30,6 +31,24 @@ const params = new ParamsPanel($('pane-gains'), api, toast);
 const disturbances = new DisturbancePanel($('pane-dist'), api, toast);
 const flight = new FlightPanel($('pane-flight'), api, toast, () => { plots.clear(); scene.clearTrails(); });
 const metrics = new MetricsTable($('metrics'));
+const paper = new PaperView($('paper-view'), api);
+
+// Live | Paper: the Paper view runs batch simulations; the live session keeps running meanwhile.
+let mode = 'live';
+function setMode(m) {
+  mode = m;
+  $('btn-mode-live').setAttribute('aria-pressed', String(m === 'live'));
+  $('btn-mode-paper').setAttribute('aria-pressed', String(m === 'paper'));
+  $('live-view').hidden = m !== 'live';
+  $('paper-view').hidden = m !== 'paper';
+  document.body.dataset.mode = m;
+  history.replaceState(null, '', location.pathname + location.search + (m === 'paper' ? '#paper' : ''));
+  if (m === 'paper') paper.show();
+  else plots.fit();
+}
+$('btn-mode-live').addEventListener('click', () => setMode('live'));
+$('btn-mode-paper').addEventListener('click', () => setMode('paper'));
+window.addEventListener('hashchange', () => setMode(location.hash === '#paper' ? 'paper' : 'live'));
 
 // Tabs (WAI-ARIA tabs pattern: arrow keys move between tabs).
 const tabs = [...document.querySelectorAll('[role="tab"]')];
@@ -79,6 +98,7 @@ $('dl-json').href = api.historyUrl('json');
 document.addEventListener('keydown', (ev) => {
   const t = ev.target;
   if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
+  if (mode !== 'live') return;  // the shortcuts act on the live session
   if (t instanceof HTMLInputElement || t instanceof HTMLSelectElement || t instanceof HTMLTextAreaElement || t instanceof HTMLButtonElement) return;
   if (ev.key === ' ') { ev.preventDefault(); pauseBtn.click(); }
   else if (ev.key === '.') $('btn-step').click();
@@ -194,15 +214,19 @@ stream.start();
 
 // --- animation loop: one setData per plot and one 3D render per frame ------------------------
 function tick() {
-  plots.render();
-  scene.render();
+  if (mode === 'live') {  // hidden otherwise; the plots catch up when the view is shown again
+    plots.render();
+    scene.render();
+  }
   requestAnimationFrame(tick);
 }
 requestAnimationFrame(tick);
+if (location.hash === '#paper') setMode('paper');
 
 // Introspection for the browser tests and the console (read-only use).
 window.quadlab = {
-  api, plots, scene, params, disturbances, stream,
+  api, plots, scene, params, disturbances, stream, paper,
+  get mode() { return mode; },
   get frames() { return frames; },
   get lastFrame() { return lastFrame; },
   get connection() { return $('conn').dataset.state; },

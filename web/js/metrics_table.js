@@ -7,7 +7,7 @@ import { vehicleColor } from './colors.js';
 const AXES = ['x', 'y', 'z', 'roll', 'pitch', 'yaw'];
 const SYM = { x: 'x', y: 'y', z: 'z', roll: 'φ', pitch: 'θ', yaw: 'ψ' };
 // [key, row label, title, scales with the angle]
-const ROWS = [
+export const ROWS = [
   ['rise_time', 'rise s', 'rise time 10–90 % (s)', false],
   ['settling_time', 'settle s', 'settling time, 2 % band (s)', false],
   ['overshoot', 'OS %', 'overshoot (%)', false],
@@ -19,7 +19,7 @@ const ROWS = [
 ];
 
 /** At most six characters: enough digits to compare, never an exponent. */
-function cell(v) {
+export function cell(v) {
   if (v === null || v === undefined || !Number.isFinite(v)) return '–';
   const a = Math.abs(v);
   if (a >= 1e5) return v.toExponential(0);

@@ -347,4 +347,4 @@ function padRange(min, max, minSpan) {
   return [min - d, max + d];
 }
 
-export { PLOTS, COLUMNS };
+export { PLOTS, COLUMNS, DEG_COLUMNS, axisOpts, padRange, MIN_SPAN, DASH_REF, DASH_CMP };
