@@ -123,7 +123,10 @@ Json SweepToJson(const SweepSpec& spec, const std::vector<SweepMember>& members,
       for (std::size_t p = 0; p < 5; ++p) {
         Json series = Json::array();
         for (double x : env.bands[v][c][p]) series.push_back(Num(x));
-        bands["p" + std::to_string(static_cast<int>(kEnvelopePercentiles[p]))] = std::move(series);
+        // (not "p" + to_string(...): GCC 12 warns a false -Wrestrict on that concatenation)
+        std::string key = std::to_string(static_cast<int>(kEnvelopePercentiles[p]));
+        key.insert(key.begin(), 'p');
+        bands[key] = std::move(series);
       }
       cols[spec.envelope_columns[c]] = std::move(bands);
     }
