@@ -118,7 +118,7 @@ Disturbance DisturbanceSet::Evaluate(std::int64_t k, double h) {
         v = s.magnitude * std::sin(2 * std::numbers::pi * s.frequency * since);
         break;
       case DisturbanceKind::kNoise: {
-        const auto idx = static_cast<std::uint64_t>(std::floor(since / s.sample_time + 1e-9));
+        const auto idx = static_cast<std::uint64_t>(std::floor(std::max(since, 0.0) / s.sample_time + 1e-9));
         if (!a.noise_valid || a.noise_index != idx) {  // a new sample: same value as before
           a.noise_value = GaussianAt(seed_, a.id, idx);
           a.noise_index = idx;
