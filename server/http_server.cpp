@@ -178,6 +178,12 @@ void HttpServer::Impl::Setup() {
 
   svr.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     using HR = httplib::Server::HandlerResponse;
+    // No response compression. httplib 0.11 picks brotli at its slowest setting whenever the
+    // client accepts it: three.js took 4.9 s and a 3 MB /api/simulate answer 13 s to compress,
+    // for a server that only talks over loopback. httplib decides from this request header
+    // after routing; the Request it passes here is a non-const object (Server::process_request
+    // owns it), so erasing the header is well defined.
+    const_cast<httplib::Request&>(req).headers.erase("Accept-Encoding");
     if (!HttpServer::HostAllowed(req.get_header_value("Host"), opt, port)) {
       SendError(res, MakeError(421, "misdirected_request",
                                "the Host header does not name this server (DNS rebinding "

@@ -175,6 +175,19 @@ TEST_F(ServerTest, DashboardIsServed) {
   EXPECT_NE(r->body.find("<"), std::string::npos);
 }
 
+// httplib would brotli-compress JSON and JavaScript for a browser (seconds per megabyte): the
+// server refuses to compress at all, it only talks over loopback.
+TEST_F(ServerTest, ResponsesAreNotCompressedEvenWhenTheClientAcceptsIt) {
+  const std::string host = "Host: 127.0.0.1:" + std::to_string(Port()) + "\r\n";
+  const std::string reply =
+      RawExchange(Port(), "GET /api/scenarios HTTP/1.1\r\n" + host +
+                              "Accept-Encoding: gzip, deflate, br\r\nConnection: close\r\n\r\n");
+  ASSERT_NE(reply.find("200 OK"), std::string::npos) << reply.substr(0, 200);
+  const std::string head = reply.substr(0, reply.find("\r\n\r\n"));
+  EXPECT_EQ(head.find("Content-Encoding"), std::string::npos) << head;
+  EXPECT_NE(reply.find("paper-4.1"), std::string::npos);  // plain JSON in the body
+}
+
 TEST_F(ServerTest, OpenApiListsEveryRouteAndParameter) {
   Json doc = GetJson("/api/openapi.json");
   EXPECT_EQ(doc["openapi"].get<std::string>().substr(0, 2), "3.");
