@@ -97,6 +97,14 @@ void DisturbanceSet::ResetTo(const std::vector<DisturbanceSpec>& keep) {
   for (const auto& s : keep) Add(s);
 }
 
+void DisturbanceSet::Rewind() {
+  for (ActiveDisturbance& a : items_) {
+    a.last_sample = -1;
+    a.value = 0;
+    a.noise_valid = false;
+  }
+}
+
 Disturbance DisturbanceSet::Evaluate(std::int64_t k, double h) {
   Disturbance d;
   const double t = static_cast<double>(k) * h;

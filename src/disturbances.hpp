@@ -73,6 +73,8 @@ class DisturbanceSet {
   void Clear() { items_.clear(); }
   /// Back to t = 0: filter states cleared, ids restart, list replaced by `keep`.
   void ResetTo(const std::vector<DisturbanceSpec>& keep);
+  /// Back to t = 0 with the same list and ids: filter and sample states cleared.
+  void Rewind();
   const std::vector<ActiveDisturbance>& items() const { return items_; }
   std::uint64_t seed() const { return seed_; }
   void set_seed(std::uint64_t s) {

@@ -92,15 +92,16 @@ Simulation::Simulation(const SimConfig& cfg, const Params& params)
   sample_every_ = static_cast<std::int64_t>(n);
   vehicles_.reserve(cfg.controllers.size());
   for (ControllerKind k : cfg.controllers) vehicles_.emplace_back(k);
+  ref_ = scenario_->reference;
+  dist_.ResetTo(scenario_->disturbances);
   Reset();
 }
 
 void Simulation::Reset() {
   k_ = 0;
   divergence_.clear();
-  ref_ = scenario_->reference;
-  dist_.set_seed(cfg_.seed);
-  dist_.ResetTo(scenario_->disturbances);
+  ref_.start = 0;   // a path restarts with the run
+  dist_.Rewind();   // the same disturbances (and noise realisation) from t = 0
   for (Vehicle& v : vehicles_) {
     v.state = scenario_->initial;
     v.controller.Reset(params_, v.state);

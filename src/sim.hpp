@@ -74,8 +74,9 @@ class Simulation {
   /// Builds from an already validated parameter set (scenario overrides not re-applied).
   Simulation(const SimConfig& cfg, const Params& params);
 
-  /// Back to t = 0: scenario start state and reference, scenario disturbances only; the
-  /// current parameters are kept.
+  /// Back to t = 0 from the scenario's start state. What the user set is kept: parameters,
+  /// reference, and the disturbance list (ids unchanged; each fires again at its start time,
+  /// noise with the same realisation). A new Simulation gives the scenario's pristine setup.
   void Reset();
   /// One physics step of every vehicle. Returns true if a sample was recorded at the new time.
   bool Step();

@@ -154,14 +154,13 @@ INSTANTIATE_TEST_SUITE_P(UnstableGains, DivergenceTest,
                          [](const auto& info) { return std::string(info.param.name); });
 
 TEST(SimulationTest, ResetReproducesTheRunBitForBit) {
-  // Reset goes back to t = 0 with the scenario's disturbances, the seed and cleared filter
-  // state: the second run must equal the first exactly (noise included).
+  // Reset goes back to t = 0 with the same disturbances, the seed and cleared filter state:
+  // the second run must equal the first exactly (noise included).
   SimConfig cfg;
   cfg.scenario = "gusty-hover";  // Dryden (stateful filter), gust, step
   cfg.controllers = {ControllerKind::kPidAdrc, ControllerKind::kLadrc};
   Simulation sim(cfg);
   const auto a = RunBatch(sim, 6.0);
-  sim.disturbances().Clear();  // live edits are dropped by Reset too
   sim.Reset();
   const auto b = RunBatch(sim, 6.0);
   for (std::size_t v = 0; v < a.size(); ++v) {
@@ -173,6 +172,31 @@ TEST(SimulationTest, ResetReproducesTheRunBitForBit) {
             << SampleColumns()[c] << " at t = " << a[v].samples[i].t;
       }
   }
+}
+
+// Nothing the user did is lost by a reset: an added disturbance stays (same id) and fires again
+// at its start time; a removed scenario disturbance stays removed; the reference is kept.
+TEST(SimulationTest, ResetKeepsUserDisturbancesAndReference) {
+  Simulation sim(SimConfig{});
+  DisturbanceSpec step;
+  step.kind = DisturbanceKind::kStep;
+  step.channel = Channel::kPitch;
+  step.magnitude = 0.5;
+  step.start = 0.05;
+  const auto id = sim.disturbances().Add(step);
+  ReferenceTrajectory ref;
+  ref.x = 1;
+  ref.z = 2;
+  sim.SetReference(ref);
+  for (int k = 0; k < 200; ++k) sim.Step();
+  sim.Reset();
+  EXPECT_EQ(sim.time(), 0);
+  ASSERT_EQ(sim.disturbances().items().size(), 1u);
+  EXPECT_EQ(sim.disturbances().items()[0].id, id);
+  EXPECT_EQ(sim.CurrentReference().x, 1);
+  EXPECT_EQ(sim.CurrentReference().z, 2);
+  for (int k = 0; k < 100; ++k) sim.Step();
+  EXPECT_EQ(sim.vehicles()[0].dist.pitch, 0.5);  // fired again after the reset
 }
 
 TEST(SimulationTest, ScenarioParamsAppliedAndPatchIsAllOrNothing) {
