@@ -41,7 +41,10 @@ double Fhan(double x1, double x2, double r, double h0);
 /// continuous sign() form of Eq. 5, which chatters).
 struct TrackingDifferentiator {
   double v1{0}, v2{0};
-  void Reset(double v) { v1 = v; v2 = 0; }
+  void Reset(double v) {
+    v1 = v;
+    v2 = 0;
+  }
   /// One step of length h. `error` is v1 - v (passed in so the yaw loop can wrap it).
   void StepError(double error, double r, double h0, double h);
   void Step(double v, double r, double h0, double h) { StepError(v1 - v, r, h0, h); }
@@ -57,7 +60,11 @@ struct EsoGains {
 /// total disturbance f. Explicit Euler with step h, as in Han's discrete ADRC.
 struct ExtendedStateObserver {
   double z1{0}, z2{0}, z3{0};
-  void Reset(double y) { z1 = y; z2 = 0; z3 = 0; }
+  void Reset(double y) {
+    z1 = y;
+    z2 = 0;
+    z3 = 0;
+  }
   /// `error` is z1 - y (the yaw loop passes the wrapped difference); u is the input applied
   /// during the step.
   void StepError(double error, double u, const EsoGains& g, double h);
@@ -67,7 +74,8 @@ struct ExtendedStateObserver {
 };
 
 /// Eq. 8: nonlinear state error feedback u0 = k1 fal(e1, a3, d) + k2 fal(e2, a4, d).
-double Nlsef(double e1, double e2, double k1, double k2, double alpha3, double alpha4, double delta);
+double Nlsef(double e1, double e2, double k1, double k2, double alpha3, double alpha4,
+             double delta);
 /// Nlsef with the fal divisors delta^(1-alpha3), delta^(1-alpha4) supplied (FalDivisor).
 double NlsefDiv(double e1, double e2, double k1, double k2, double alpha3, double alpha4,
                 double delta, double div3, double div4);
@@ -75,7 +83,11 @@ double NlsefDiv(double e1, double e2, double k1, double k2, double alpha3, doubl
 /// Linear ESO of Gao 2003 (bandwidth parameterisation): beta = (3 wo, 3 wo^2, wo^3).
 struct LinearEso {
   double z1{0}, z2{0}, z3{0};
-  void Reset(double y) { z1 = y; z2 = 0; z3 = 0; }
+  void Reset(double y) {
+    z1 = y;
+    z2 = 0;
+    z3 = 0;
+  }
   void StepError(double error, double u, double wo, double b0, double h);
 };
 

@@ -289,10 +289,18 @@ ControllerOutput LadrcController::Update(const Params& p, const State& s, const 
 
 AnyController::AnyController(ControllerKind k) : kind_(k) {
   switch (k) {
-    case ControllerKind::kPidAdrc: impl_.emplace<PidAdrcController>(); break;
-    case ControllerKind::kSmc: impl_.emplace<SmcController>(); break;
-    case ControllerKind::kPid: impl_.emplace<CascadedPidController>(); break;
-    case ControllerKind::kLadrc: impl_.emplace<LadrcController>(); break;
+    case ControllerKind::kPidAdrc:
+      impl_.emplace<PidAdrcController>();
+      break;
+    case ControllerKind::kSmc:
+      impl_.emplace<SmcController>();
+      break;
+    case ControllerKind::kPid:
+      impl_.emplace<CascadedPidController>();
+      break;
+    case ControllerKind::kLadrc:
+      impl_.emplace<LadrcController>();
+      break;
   }
 }
 

@@ -33,9 +33,9 @@ struct AxisInternals {
 /// What a controller computed in one update: the input and everything worth plotting.
 struct ControllerOutput {
   Input u{};
-  double roll_ref{0}, pitch_ref{0}, yaw_ref{0};  // attitude reference (rad)
-  std::array<AxisInternals, 3> axis{};           // roll, pitch, yaw
-  double ax_cmd{0}, ay_cmd{0}, az_cmd{0};        // outer-loop desired accelerations (m/s^2)
+  double roll_ref{0}, pitch_ref{0}, yaw_ref{0};         // attitude reference (rad)
+  std::array<AxisInternals, 3> axis{};                  // roll, pitch, yaw
+  double ax_cmd{0}, ay_cmd{0}, az_cmd{0};               // outer-loop desired accelerations (m/s^2)
   double s_x{kNaN}, s_y{kNaN}, s_z{kNaN}, s_yaw{kNaN};  // SMC sliding variables
 };
 
@@ -60,7 +60,11 @@ struct Pid {
 /// desired roll and pitch (docs/model.md §3).
 class PositionLoop {
  public:
-  void Reset() { px_.Reset(); py_.Reset(); pz_.Reset(); }
+  void Reset() {
+    px_.Reset();
+    py_.Reset();
+    pz_.Reset();
+  }
   /// Fills out.u.u1, out.roll_ref, out.pitch_ref, out.yaw_ref, out.a*_cmd.
   void Update(const Params& p, const State& s, const Reference& ref, double h,
               ControllerOutput& out) {

@@ -50,8 +50,7 @@ std::string ValidateDisturbance(const DisturbanceSpec& s, std::string* field,
   };
   if (!std::isfinite(s.magnitude) || std::fabs(s.magnitude) > lim.max_magnitude)
     return bad("magnitude", "magnitude must be finite, within +-" + Fmt(lim.max_magnitude));
-  if ((s.kind == DisturbanceKind::kNoise || s.kind == DisturbanceKind::kDryden) &&
-      s.magnitude < 0)
+  if ((s.kind == DisturbanceKind::kNoise || s.kind == DisturbanceKind::kDryden) && s.magnitude < 0)
     return bad("magnitude", "magnitude (standard deviation) must be >= 0");
   if (!std::isfinite(s.start) || s.start < 0 || s.start > lim.max_start)
     return bad("start", "start must be in [0, " + Fmt(lim.max_start) + "] s");
@@ -115,7 +114,9 @@ Disturbance DisturbanceSet::Evaluate(std::int64_t k, double h) {
     if (since < -0.5 * h || since >= s.duration - 0.5 * h) continue;
     double v = 0;
     switch (s.kind) {
-      case DisturbanceKind::kStep: v = s.magnitude; break;
+      case DisturbanceKind::kStep:
+        v = s.magnitude;
+        break;
       case DisturbanceKind::kImpulse:
         v = since < 0.5 * h ? s.magnitude / h : 0.0;  // delta v = magnitude in one step
         break;
@@ -126,7 +127,8 @@ Disturbance DisturbanceSet::Evaluate(std::int64_t k, double h) {
         v = s.magnitude * std::sin(2 * std::numbers::pi * s.frequency * since);
         break;
       case DisturbanceKind::kNoise: {
-        const auto idx = static_cast<std::uint64_t>(std::floor(std::max(since, 0.0) / s.sample_time + 1e-9));
+        const auto idx =
+            static_cast<std::uint64_t>(std::floor(std::max(since, 0.0) / s.sample_time + 1e-9));
         if (!a.noise_valid || a.noise_index != idx) {  // a new sample: same value as before
           a.noise_value = GaussianAt(seed_, a.id, idx);
           a.noise_index = idx;

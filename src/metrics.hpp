@@ -37,8 +37,8 @@ class AxisMetricsAccumulator {
   double t0_{0}, y0_{0}, target_{0}, band_{0.02}, recovery_tol_{0.0175};
   double t_last_{kNaN}, e_last_{kNaN};
   double t10_{kNaN}, t90_{kNaN};
-  double max_beyond_{0};      // max of (y - target) * sign(step)
-  double t_out_band_{kNaN};   // last time |e| > band |step|
+  double max_beyond_{0};     // max of (y - target) * sign(step)
+  double t_out_band_{kNaN};  // last time |e| > band |step|
   double iae_{0}, ise_{0}, itae_{0}, effort_{0}, tv_{0};
   double u_last_{kNaN};
   double t_dist_{kNaN}, peak_{0}, t_out_recovery_{kNaN};

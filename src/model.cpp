@@ -8,12 +8,18 @@ namespace quadlab {
 
 double& At(Disturbance& d, Channel c) {
   switch (c) {
-    case Channel::kX: return d.x;
-    case Channel::kY: return d.y;
-    case Channel::kZ: return d.z;
-    case Channel::kRoll: return d.roll;
-    case Channel::kPitch: return d.pitch;
-    case Channel::kYaw: break;
+    case Channel::kX:
+      return d.x;
+    case Channel::kY:
+      return d.y;
+    case Channel::kZ:
+      return d.z;
+    case Channel::kRoll:
+      return d.roll;
+    case Channel::kPitch:
+      return d.pitch;
+    case Channel::kYaw:
+      break;
   }
   return d.yaw;
 }
@@ -80,8 +86,8 @@ Input ApplyActuatorLimits(const PlantParams& pp, const Input& u) {
   if (pp.rotor_limits == 0) return u;
   const double d = pp.l / std::numbers::sqrt2;
   const double T = pp.m * u.u1;
-  const double L = pp.I2 * u.u2 / d;  // F1 + F4 - F2 - F3
-  const double M = pp.I1 * u.u3 / d;  // F3 + F4 - F1 - F2
+  const double L = pp.I2 * u.u2 / d;         // F1 + F4 - F2 - F3
+  const double M = pp.I1 * u.u3 / d;         // F3 + F4 - F1 - F2
   const double N = pp.I3 * u.u4 / pp.c_yaw;  // F1 - F2 + F3 - F4
   double F[4] = {(T + L - M + N) / 4, (T - L - M - N) / 4, (T - L + M + N) / 4,
                  (T + L + M - N) / 4};

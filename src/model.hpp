@@ -35,19 +35,20 @@ double At(const Disturbance& d, Channel c);
 /// Physical parameters of the plant (paper §4 values by default). I1..I3 are the nominal
 /// inertias the controllers know; the true plant uses Ii (1 + dI).
 struct PlantParams {
-  double m{2.0};      // mass (kg)
-  double g{9.8};      // gravity (m/s^2)
-  double l{0.2};      // arm length (m)
+  double m{2.0};                           // mass (kg)
+  double g{9.8};                           // gravity (m/s^2)
+  double l{0.2};                           // arm length (m)
   double K1{0.010}, K2{0.010}, K3{0.010};  // translational drag (N s/m)
   double K4{0.012}, K5{0.012}, K6{0.012};  // rotational drag coefficients
   double I1{1.25}, I2{1.25}, I3{2.5};      // nominal moments of inertia (kg m^2)
-  double dI{0.0};     // relative inertia error of the true plant: Ii = Iin (1 + dI)
-  double dm{0.0};     // relative mass error of the true plant: m_true = m (1 + dm)
-  double dK{0.0};     // relative drag error of the true plant: Ki_true = Ki (1 + dK)
-  double literal_z{0};  // 1: the paper's literal cos(phi)cos(psi) in the z equation; 0: cos(phi)cos(theta)
+  double dI{0.0};  // relative inertia error of the true plant: Ii = Iin (1 + dI)
+  double dm{0.0};  // relative mass error of the true plant: m_true = m (1 + dm)
+  double dK{0.0};  // relative drag error of the true plant: Ki_true = Ki (1 + dK)
+  double literal_z{
+      0};  // 1: the paper's literal cos(phi)cos(psi) in the z equation; 0: cos(phi)cos(theta)
   double rotor_limits{0};  // 1: saturate through the X-frame rotor allocation
   double f_max{15.0};      // maximum thrust of one rotor (N), used when rotor_limits = 1
-  double c_yaw{0.05};      // rotor drag-to-thrust ratio (m): yaw moment = c_yaw * (F1 - F2 + F3 - F4)
+  double c_yaw{0.05};  // rotor drag-to-thrust ratio (m): yaw moment = c_yaw * (F1 - F2 + F3 - F4)
 };
 
 /// cos(phi) * cos(theta) (physical) or cos(phi) * cos(psi) (paper's literal Eq. 1): the factor
@@ -106,7 +107,7 @@ Input ApplyActuatorLimits(const PlantParams& pp, const Input& u);
 bool IsFinite(const State& s);
 
 inline State operator+(const State& a, const State& b) {
-  return {a.x + b.x,     a.y + b.y,         a.z + b.z,     a.vx + b.vx, a.vy + b.vy, a.vz + b.vz,
+  return {a.x + b.x,       a.y + b.y,         a.z + b.z,     a.vx + b.vx, a.vy + b.vy, a.vz + b.vz,
           a.roll + b.roll, a.pitch + b.pitch, a.yaw + b.yaw, a.p + b.p,   a.q + b.q,   a.r + b.r};
 }
 inline State operator*(double k, const State& a) {

@@ -8,7 +8,7 @@ namespace quadlab {
 
 namespace {
 
-#define QL_REF(expr) +[](Params & p) -> double& { return p.expr; }
+#define QL_REF(expr) +[](Params& p) -> double& { return p.expr; }
 
 using K = ParamKind;
 
@@ -32,24 +32,24 @@ void AddAdrcAxis(std::vector<ParamInfo>& v) {
   Add(v, k + "h0", g, "h0 (TD)", "s", 0.001, 1, 0.001, 0.01,
       "TD filter factor of fhan, >= the physics step (not given in the paper).",
       QL_REF(adrc[I].h0));
-  Add(v, k + "beta1", g, "beta1 (ESO)", "1/s", 0, 1000, 1, 30, "ESO gain on the angle error, Eq. 6.",
-      QL_REF(adrc[I].eso.beta1));
+  Add(v, k + "beta1", g, "beta1 (ESO)", "1/s", 0, 1000, 1, 30,
+      "ESO gain on the angle error, Eq. 6.", QL_REF(adrc[I].eso.beta1));
   Add(v, k + "beta2", g, "beta2 (ESO)", "1/s^2", 0, 10000, 1, 300, "ESO gain into z2, Eq. 6.",
       QL_REF(adrc[I].eso.beta2));
   Add(v, k + "beta3", g, "beta3 (ESO)", "1/s^3", 0, 100000, 1, 1000,
       "ESO gain into the extended state z3, Eq. 6.", QL_REF(adrc[I].eso.beta3));
   Add(v, k + "alpha1", g, "alpha1 (ESO)", "", 0.01, 1, 0.01, 0.5, "fal exponent of the z2 update.",
       QL_REF(adrc[I].eso.alpha1));
-  Add(v, k + "alpha2", g, "alpha2 (ESO)", "", 0.01, 1, 0.01, 0.25,
-      "fal exponent of the z3 update.", QL_REF(adrc[I].eso.alpha2));
+  Add(v, k + "alpha2", g, "alpha2 (ESO)", "", 0.01, 1, 0.01, 0.25, "fal exponent of the z3 update.",
+      QL_REF(adrc[I].eso.alpha2));
   Add(v, k + "delta", g, "delta (fal)", "rad", 0, 1, 0.001, 0.01,
       "Linear zone of fal (Eq. 7), used by the ESO and the NLSEF (not given in the paper).",
       QL_REF(adrc[I].eso.delta));
   Add(v, k + "b0", g, "b0", "", 0.05, 20, 0.01, 2,
       "Input gain the ESO assumes (paper: 2; the true gain of Eq. 1 is 1).",
       QL_REF(adrc[I].eso.b0));
-  Add(v, k + "k1", g, "k1 (NLSEF)", "1/s^2", 0, 200, 0.1, 6, "NLSEF gain on the angle error, Eq. 8.",
-      QL_REF(adrc[I].k1));
+  Add(v, k + "k1", g, "k1 (NLSEF)", "1/s^2", 0, 200, 0.1, 6,
+      "NLSEF gain on the angle error, Eq. 8.", QL_REF(adrc[I].k1));
   Add(v, k + "k2", g, "k2 (NLSEF)", "1/s", 0, 200, 0.1, 8, "NLSEF gain on the rate error, Eq. 8.",
       QL_REF(adrc[I].k2));
   Add(v, k + "alpha3", g, "alpha3 (NLSEF)", "", 0.01, 2, 0.01, 0.75,
@@ -63,8 +63,8 @@ template <int I>
 void AddLadrcAxis(std::vector<ParamInfo>& v) {
   const std::string k = std::string("ladrc.") + kAxis[I] + ".";
   const std::string g = std::string("LADRC ") + kAxisTitle[I];
-  Add(v, k + "wo", g, "wo", "rad/s", 1, 500, 1, 30, "Observer bandwidth: beta = (3wo, 3wo^2, wo^3).",
-      QL_REF(ladrc[I].wo));
+  Add(v, k + "wo", g, "wo", "rad/s", 1, 500, 1, 30,
+      "Observer bandwidth: beta = (3wo, 3wo^2, wo^3).", QL_REF(ladrc[I].wo));
   Add(v, k + "wc", g, "wc", "rad/s", 0.1, 100, 0.1, 6, "Controller bandwidth: kp = wc^2, kd = 2wc.",
       QL_REF(ladrc[I].wc));
   Add(v, k + "b0", g, "b0", "", 0.05, 20, 0.01, 1, "Input gain estimate.", QL_REF(ladrc[I].b0));
@@ -150,8 +150,7 @@ std::vector<ParamInfo> Build() {
     Add(v, k + "i_limit", g, "integral limit", "m/s^2", 0, 10, 0.1, dil[i],
         "Clamp on the integral term (anti-windup).", il[i]);
     Add(v, k + "i_zone", g, "integral zone", "m", 0.01, 100, 0.01, diz[i],
-        "Integral separation: the integrator only runs while |error| < this (anti-windup).",
-        iz[i]);
+        "Integral separation: the integrator only runs while |error| < this (anti-windup).", iz[i]);
   }
   Add(v, "pid.tilt_max", "Position PID", "tilt limit", "rad", 0.05, 1.2, 0.01, 0.5236,
       "Clamp on the desired roll and pitch (30 deg).", QL_REF(pid.tilt_max));
@@ -225,9 +224,7 @@ const ParamInfo* FindParam(std::string_view key) {
   return nullptr;
 }
 
-double GetParam(const Params& p, const ParamInfo& info) {
-  return info.ref(const_cast<Params&>(p));
-}
+double GetParam(const Params& p, const ParamInfo& info) { return info.ref(const_cast<Params&>(p)); }
 
 std::vector<ParamError> ApplyParamPatch(Params& p,
                                         const std::vector<std::pair<std::string, double>>& patch) {
@@ -242,9 +239,9 @@ std::vector<ParamError> ApplyParamPatch(Params& p,
       errors.push_back({key, "out_of_range",
                         key + " must be in [" + Fmt(info->min) + ", " + Fmt(info->max) + "]"});
     } else if (info->kind != ParamKind::kReal && value != std::floor(value)) {
-      errors.push_back({key, "not_integer",
-                        key + (info->kind == ParamKind::kBool ? " must be 0 or 1"
-                                                              : " must be an integer")});
+      errors.push_back(
+          {key, "not_integer",
+           key + (info->kind == ParamKind::kBool ? " must be 0 or 1" : " must be an integer")});
     }
   }
   if (!errors.empty()) return errors;

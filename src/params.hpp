@@ -32,9 +32,9 @@ struct OuterLoopParams {
 
 /// One attitude axis of the paper's ADRC (Eq. 5-8); paper gains, plus the four it leaves open.
 struct AdrcAxisParams {
-  double r{1.5};     // TD acceleration limit (the paper's "r", its Eq. 5 "l")
-  double h0{0.01};   // TD filter factor (s), h0 >= h
-  EsoGains eso{};    // beta1..3, alpha1, alpha2, delta, b0
+  double r{1.5};    // TD acceleration limit (the paper's "r", its Eq. 5 "l")
+  double h0{0.01};  // TD filter factor (s), h0 >= h
+  EsoGains eso{};   // beta1..3, alpha1, alpha2, delta, b0
   double k1{6}, k2{8};
   double alpha3{0.75}, alpha4{1.0};
 };
@@ -60,7 +60,7 @@ struct AttPidAxisParams {
 };
 
 struct MetricsParams {
-  double band{0.02};           // settling band, fraction of the step
+  double band{0.02};            // settling band, fraction of the step
   double recovery_tol{0.0175};  // recovery band after a disturbance (absolute, SI: rad or m)
 };
 

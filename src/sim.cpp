@@ -13,11 +13,14 @@ struct Column {
   double (*get)(const Sample&);
 };
 
-#define QL_COL(n, expr) {n, +[](const Sample& s) -> double { return expr; }}
-#define QL_AXIS_COLS(prefix, i)                                                            \
-  QL_COL(prefix "_td_x1", s.axis[i].td_x1), QL_COL(prefix "_td_x2", s.axis[i].td_x2),       \
+#define QL_COL(n, expr)                                \
+  {                                                    \
+    n, +[](const Sample& s) -> double { return expr; } \
+  }
+#define QL_AXIS_COLS(prefix, i)                                                               \
+  QL_COL(prefix "_td_x1", s.axis[i].td_x1), QL_COL(prefix "_td_x2", s.axis[i].td_x2),         \
       QL_COL(prefix "_eso_z1", s.axis[i].eso_z1), QL_COL(prefix "_eso_z2", s.axis[i].eso_z2), \
-      QL_COL(prefix "_eso_z3", s.axis[i].eso_z3), QL_COL(prefix "_u0", s.axis[i].u0),       \
+      QL_COL(prefix "_eso_z3", s.axis[i].eso_z3), QL_COL(prefix "_u0", s.axis[i].u0),         \
       QL_COL(prefix "_f_true", s.f_true[i])
 
 const Column kColumns[] = {
@@ -100,8 +103,8 @@ Simulation::Simulation(const SimConfig& cfg, const Params& params)
 void Simulation::Reset() {
   k_ = 0;
   divergence_.clear();
-  ref_.start = 0;   // a path restarts with the run
-  dist_.Rewind();   // the same disturbances (and noise realisation) from t = 0
+  ref_.start = 0;  // a path restarts with the run
+  dist_.Rewind();  // the same disturbances (and noise realisation) from t = 0
   for (Vehicle& v : vehicles_) {
     v.state = scenario_->initial;
     v.controller.Reset(params_, v.state);
@@ -139,9 +142,12 @@ void Simulation::RestartMetrics() {
 namespace {
 double EsoInputGain(const Params& p, ControllerKind k, int axis) {
   switch (k) {
-    case ControllerKind::kPidAdrc: return p.adrc[axis].eso.b0;
-    case ControllerKind::kLadrc: return p.ladrc[axis].b0;
-    default: return 1.0;  // the nominal input gain of Eq. 1
+    case ControllerKind::kPidAdrc:
+      return p.adrc[axis].eso.b0;
+    case ControllerKind::kLadrc:
+      return p.ladrc[axis].b0;
+    default:
+      return 1.0;  // the nominal input gain of Eq. 1
   }
 }
 }  // namespace
@@ -213,8 +219,8 @@ void Simulation::CheckDivergence() {
       what = "yaw spun beyond 10^4 rad";
     if (what) {
       divergence_ = "vehicle " + std::to_string(i) + " (" +
-                    std::string(ControllerId(vehicles_[i].kind)) + "): " + what + " at t = " +
-                    Fmt(time()) + " s";
+                    std::string(ControllerId(vehicles_[i].kind)) + "): " + what +
+                    " at t = " + Fmt(time()) + " s";
       return;
     }
   }

@@ -53,17 +53,17 @@ struct SimConfig {
   std::string scenario{"paper-4.1"};
   std::vector<ControllerKind> controllers{ControllerKind::kPidAdrc};
   std::uint64_t seed{1};
-  double dt{0.001};             // physics step (s)
-  double sample_period{0.01};   // recording period (s), an integer multiple of dt
+  double dt{0.001};            // physics step (s)
+  double sample_period{0.01};  // recording period (s), an integer multiple of dt
 };
 
 /// Divergence thresholds: beyond them the state is "absurd" and the run stops.
 struct DivergenceLimits {
-  double max_position{1e4};   // m
-  double max_speed{1e3};      // m/s
-  double max_tilt{3.0};       // rad, |roll| or |pitch|
-  double max_rate{1e3};       // rad/s
-  double max_yaw{1e4};        // rad (yaw is not wrapped)
+  double max_position{1e4};  // m
+  double max_speed{1e3};     // m/s
+  double max_tilt{3.0};      // rad, |roll| or |pitch|
+  double max_rate{1e3};      // rad/s
+  double max_yaw{1e4};       // rad (yaw is not wrapped)
 };
 
 class Simulation {

@@ -93,8 +93,8 @@ SweepMember RunSweepMember(const SweepSpec& s, std::size_t index) {
   const auto& cols = SampleColumns();
   std::vector<std::size_t> col_idx;
   for (const auto& c : s.envelope_columns)
-    col_idx.push_back(static_cast<std::size_t>(std::find(cols.begin(), cols.end(), c) -
-                                               cols.begin()));
+    col_idx.push_back(
+        static_cast<std::size_t>(std::find(cols.begin(), cols.end(), c) - cols.begin()));
   const std::size_t nv = sim.vehicles().size();
   const auto npts = static_cast<std::size_t>(steps / every) + 1;
   m.traces.assign(nv, std::vector<std::vector<double>>(col_idx.size()));
@@ -132,7 +132,8 @@ Envelope ComputeEnvelope(const SweepSpec& s, const std::vector<SweepMember>& mem
   const std::size_t nv = members[0].traces.size();
   const std::size_t nc = s.envelope_columns.size();
   const std::size_t npts = nc ? members[0].traces[0][0].size() : 0;
-  for (std::size_t k = 0; k < npts; ++k) env.t.push_back(static_cast<double>(k) * s.envelope_period);
+  for (std::size_t k = 0; k < npts; ++k)
+    env.t.push_back(static_cast<double>(k) * s.envelope_period);
   env.bands.assign(nv, std::vector<std::array<std::vector<double>, 5>>(nc));
   std::vector<double> column;
   column.reserve(members.size());
@@ -149,10 +150,12 @@ Envelope ComputeEnvelope(const SweepSpec& s, const std::vector<SweepMember>& mem
         std::sort(column.begin(), column.end());
         for (std::size_t p = 0; p < 5; ++p) {
           // Linear interpolation between closest ranks.
-          const double pos = kEnvelopePercentiles[p] / 100.0 * static_cast<double>(column.size() - 1);
+          const double pos =
+              kEnvelopePercentiles[p] / 100.0 * static_cast<double>(column.size() - 1);
           const auto lo = static_cast<std::size_t>(std::floor(pos));
           const std::size_t hi = std::min(lo + 1, column.size() - 1);
-          env.bands[v][c][p][k] = column[lo] + (pos - static_cast<double>(lo)) * (column[hi] - column[lo]);
+          env.bands[v][c][p][k] =
+              column[lo] + (pos - static_cast<double>(lo)) * (column[hi] - column[lo]);
         }
       }
     }

@@ -26,14 +26,14 @@ struct UncertaintyRanges {
 };
 
 struct SweepSpec {
-  SimConfig config;                        // scenario, controllers, base seed, dt, sample period
-  double duration{0};                      // s; 0: the scenario's
-  ParamPatch params;                       // applied to every member
+  SimConfig config;                           // scenario, controllers, base seed, dt, sample period
+  double duration{0};                         // s; 0: the scenario's
+  ParamPatch params;                          // applied to every member
   std::vector<DisturbanceSpec> disturbances;  // added to the scenario's
-  std::vector<ParamPatch> param_sets;      // grid: one member per set (after `params`)
-  std::size_t seeds{0};                    // Monte Carlo: members per parameter set
+  std::vector<ParamPatch> param_sets;         // grid: one member per set (after `params`)
+  std::size_t seeds{0};                       // Monte Carlo: members per parameter set
   UncertaintyRanges ranges;
-  double envelope_period{0.1};             // s, a multiple of the sample period
+  double envelope_period{0.1};  // s, a multiple of the sample period
   std::vector<std::string> envelope_columns{"x", "y", "z", "roll", "pitch", "yaw"};
 };
 
@@ -45,11 +45,11 @@ std::string ValidateSweep(const SweepSpec& s);
 
 struct SweepMember {
   std::size_t index{0};
-  std::size_t set{0};        // index into param_sets (0 if none)
-  std::uint64_t seed{0};     // seed of this member's random disturbances and draws
-  ParamPatch drawn;          // the uncertainty drawn for this member (plant.dm, ...)
+  std::size_t set{0};     // index into param_sets (0 if none)
+  std::uint64_t seed{0};  // seed of this member's random disturbances and draws
+  ParamPatch drawn;       // the uncertainty drawn for this member (plant.dm, ...)
   std::vector<std::array<AxisMetrics, 6>> metrics;  // per vehicle
-  std::string divergence;    // empty if the run did not diverge
+  std::string divergence;                           // empty if the run did not diverge
   /// [vehicle][column][k]: envelope columns sampled every envelope_period (NaN after a
   /// divergence).
   std::vector<std::vector<std::vector<double>>> traces;
