@@ -271,6 +271,25 @@ int Run(const std::vector<std::string>& args) {
                    static_cast<double>(members.size()) * spec.duration / cfg.dt *
                        static_cast<double>(cfg.controllers.size()) / wall / 1e6,
                    diverged);
+      if (spec.seeds == 0) {
+        // A grid: one row per parameter set and vehicle.
+        std::fprintf(table, "%-5s %-9s %-40s %9s %9s %9s %9s %9s\n", "set", "vehicle",
+                     "parameters", "x_settle", "x_os%", "y_settle", "z_settle", "yaw_os%");
+        for (const SweepMember& m : members) {
+          std::string ps;
+          for (const auto& [k, v] : spec.param_sets[m.set])
+            ps += (ps.empty() ? "" : " ") + k + "=" + Cell(v);
+          for (std::size_t v = 0; v < m.metrics.size(); ++v) {
+            const auto& mm = m.metrics[v];
+            std::fprintf(table, "%-5zu %-9s %-40s %9s %9s %9s %9s %9s%s\n", m.set,
+                         std::string(ControllerId(cfg.controllers[v])).c_str(), ps.c_str(),
+                         Cell(mm[0].settling_time).c_str(), Cell(mm[0].overshoot).c_str(),
+                         Cell(mm[1].settling_time).c_str(), Cell(mm[2].settling_time).c_str(),
+                         Cell(mm[5].overshoot).c_str(), m.divergence.empty() ? "" : "  diverged");
+          }
+        }
+        return 0;
+      }
       std::fprintf(table, "%-9s %-6s %-15s %6s %11s %11s %11s\n", "vehicle", "axis", "metric", "n",
                    "p5", "p50", "p95");
       for (const Json& row : j["summary"]) {
