@@ -60,8 +60,12 @@ export class Api {
   removeDisturbance(id) { return request('DELETE', `${this.base}/disturbances/${encodeURIComponent(id)}`); }
   /** {"action": "pause"|"resume"|"reset"|"step"|"load", ...}. */
   control(body) { return request('POST', `${this.base}/control`, body); }
-  /** Recorded samples since `since` (s): {vehicles: [{controller, series: {t: [...], ...}}]}. */
-  history(since = 0) { return request('GET', `${this.base}/history?format=json&since=${since}`); }
+  /** Recorded samples with t > `since` (s), all of them when omitted (the t = 0 sample too):
+   *  {vehicles: [{controller, series: {t: [...], ...}}]}. */
+  history(since) {
+    const q = since === undefined ? '' : `&since=${since}`;
+    return request('GET', `${this.base}/history?format=json${q}`);
+  }
   historyUrl(format) { return `${this.base}/history?format=${format}`; }
   /** A batch run outside any session: {scenario, controllers, duration, seed, ...} → series + metrics. */
   simulate(spec) { return request('POST', '/api/simulate', spec); }

@@ -126,7 +126,7 @@ let needBackfill = false;
 async function runBackfill(t) {
   backfill = { queued: [] };
   try {
-    const h = await api.history(Math.max(0, t - plots.windowS - 1));  // only what the window shows
+    const h = await api.history(t - plots.windowS - 1);  // only what the window shows
     plots.backfill(h?.vehicles || [], backfill.queued);
   } catch (e) {
     console.warn('history back-fill failed:', e.message);
