@@ -85,9 +85,8 @@ std::string Cell(double v) {
 }
 
 void PrintMetricsTable(std::FILE* f, const std::vector<SeriesResult>& results) {
-  std::fprintf(f, "%-9s %-6s %8s %9s %10s %11s %9s %9s %10s %9s %9s\n", "vehicle", "axis",
-               "rise_s", "settle_s", "overshoot%", "ss_error", "iae", "tv", "effort", "peak_dev",
-               "recov_s");
+  std::fprintf(f, "%-9s %-6s %8s %9s %10s %11s %9s %9s %10s %9s %9s\n", "vehicle", "axis", "rise_s",
+               "settle_s", "overshoot%", "ss_error", "iae", "tv", "effort", "peak_dev", "recov_s");
   for (const auto& r : results) {
     for (int a = 0; a < 6; ++a) {
       const AxisMetrics& m = r.metrics[a];
@@ -99,6 +98,20 @@ void PrintMetricsTable(std::FILE* f, const std::vector<SeriesResult>& results) {
                    Cell(m.peak_deviation).c_str(), Cell(m.recovery_time).c_str());
     }
   }
+}
+
+/// Writes `text` to the file `out`, or to standard output for "-" (the metrics table then goes
+/// to standard error through *table). False, with a message, if the file cannot be written.
+bool WriteOutput(const std::string& out, const std::string& text, std::FILE** table) {
+  if (out == "-") {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    *table = stderr;
+    return true;
+  }
+  std::ofstream f(out, std::ios::binary);
+  f << text;
+  if (!f) std::fprintf(stderr, "quadlab run: cannot write '%s'\n", out.c_str());
+  return static_cast<bool>(f);
 }
 
 void PrintList() {
@@ -163,8 +176,8 @@ int Run(const std::vector<std::string>& args) {
       const std::string kv = value();
       const auto eq = kv.find('=');
       if (eq == std::string::npos) throw UsageError("--set: expected KEY=VALUE, got '" + kv + "'");
-      patch.emplace_back(kv.substr(0, eq), ParseNumber("--set " + kv.substr(0, eq),
-                                                       kv.substr(eq + 1)));
+      patch.emplace_back(kv.substr(0, eq),
+                         ParseNumber("--set " + kv.substr(0, eq), kv.substr(eq + 1)));
     } else if (a == "--disturbance") {
       auto j = ParseJsonBody(value());
       if (!j) throw UsageError("--disturbance: " + j.error().message);
@@ -207,11 +220,16 @@ int Run(const std::vector<std::string>& args) {
         const std::string k = kv.substr(0, eq);
         if (eq == std::string::npos) throw UsageError("--uncertainty: expected NAME=WIDTH");
         const double w = ParseNumber("--uncertainty " + k, kv.substr(eq + 1));
-        if (k == "mass") ranges.mass = w;
-        else if (k == "inertia") ranges.inertia = w;
-        else if (k == "drag") ranges.drag = w;
-        else if (k == "disturbance") ranges.disturbance = w;
-        else throw UsageError("--uncertainty: unknown '" + k + "' (mass, inertia, drag, disturbance)");
+        if (k == "mass")
+          ranges.mass = w;
+        else if (k == "inertia")
+          ranges.inertia = w;
+        else if (k == "drag")
+          ranges.drag = w;
+        else if (k == "disturbance")
+          ranges.disturbance = w;
+        else
+          throw UsageError("--uncertainty: unknown '" + k + "' (mass, inertia, drag, disturbance)");
       }
       sweep = true;
     } else if (a == "--quiet") {
@@ -227,7 +245,7 @@ int Run(const std::vector<std::string>& args) {
   }
 
   if (sweep) {
-    if (format == "csv" && !out.empty() && out != "-" ) format = "json";
+    if (format == "csv" && !out.empty() && out != "-") format = "json";
     SweepSpec spec;
     spec.config = cfg;
     spec.duration = duration < 0 ? 0 : duration;
@@ -236,8 +254,8 @@ int Run(const std::vector<std::string>& args) {
     if (grid.size() > 1 || !grid[0].empty()) spec.param_sets = grid;
     spec.seeds = seeds;
     spec.ranges = ranges;
-    if (spec.seeds == 0 && (ranges.mass > 0 || ranges.inertia > 0 || ranges.drag > 0 ||
-                            ranges.disturbance > 0))
+    if (spec.seeds == 0 &&
+        (ranges.mass > 0 || ranges.inertia > 0 || ranges.drag > 0 || ranges.disturbance > 0))
       throw UsageError("--uncertainty needs --seeds N");
     if (SweepSize(spec) > 100000) throw UsageError("a sweep is limited to 100000 runs");
     if (const std::string e = ValidateSweep(spec); !e.empty()) throw UsageError(e);
@@ -249,32 +267,21 @@ int Run(const std::vector<std::string>& args) {
     const Envelope env = ComputeEnvelope(spec, members);
     const Json j = SweepToJson(spec, members, env);
     std::FILE* table = stdout;
-    if (!out.empty()) {
-      const std::string text = j.dump();
-      if (out == "-") {
-        std::fwrite(text.data(), 1, text.size(), stdout);
-        table = stderr;
-      } else {
-        std::ofstream f(out, std::ios::binary);
-        f << text;
-        if (!f) {
-          std::fprintf(stderr, "quadlab run: cannot write '%s'\n", out.c_str());
-          return 2;
-        }
-      }
-    }
+    if (!out.empty() && !WriteOutput(out, j.dump(), &table)) return 2;
     std::size_t diverged = 0;
     for (const auto& m : members) diverged += !m.divergence.empty();
     if (!quiet) {
-      std::fprintf(table, "sweep: %zu runs of %s, %g s each, in %.2f s wall (%.1f M steps/s); %zu diverged\n",
-                   members.size(), cfg.scenario.c_str(), spec.duration, wall,
-                   static_cast<double>(members.size()) * spec.duration / cfg.dt *
-                       static_cast<double>(cfg.controllers.size()) / wall / 1e6,
-                   diverged);
+      std::fprintf(
+          table,
+          "sweep: %zu runs of %s, %g s each, in %.2f s wall (%.1f M steps/s); %zu diverged\n",
+          members.size(), cfg.scenario.c_str(), spec.duration, wall,
+          static_cast<double>(members.size()) * spec.duration / cfg.dt *
+              static_cast<double>(cfg.controllers.size()) / wall / 1e6,
+          diverged);
       if (spec.seeds == 0) {
         // A grid: one row per parameter set and vehicle.
-        std::fprintf(table, "%-5s %-9s %-40s %9s %9s %9s %9s %9s\n", "set", "vehicle",
-                     "parameters", "x_settle", "x_os%", "y_settle", "z_settle", "yaw_os%");
+        std::fprintf(table, "%-5s %-9s %-40s %9s %9s %9s %9s %9s\n", "set", "vehicle", "parameters",
+                     "x_settle", "x_os%", "y_settle", "z_settle", "yaw_os%");
         for (const SweepMember& m : members) {
           std::string ps;
           for (const auto& [k, v] : spec.param_sets[m.set])
@@ -293,12 +300,14 @@ int Run(const std::vector<std::string>& args) {
       std::fprintf(table, "%-9s %-6s %-15s %6s %11s %11s %11s\n", "vehicle", "axis", "metric", "n",
                    "p5", "p50", "p95");
       for (const Json& row : j["summary"]) {
-        auto cell = [](const Json& v) { return v.is_number() ? Cell(v.get<double>()) : std::string("-"); };
+        auto cell = [](const Json& v) {
+          return v.is_number() ? Cell(v.get<double>()) : std::string("-");
+        };
         std::fprintf(table, "%-9s %-6s %-15s %6zu %11s %11s %11s\n",
                      row["controller"].get<std::string>().c_str(),
-                     row["axis"].get<std::string>().c_str(), row["metric"].get<std::string>().c_str(),
-                     row["n"].get<std::size_t>(), cell(row["p5"]).c_str(), cell(row["p50"]).c_str(),
-                     cell(row["p95"]).c_str());
+                     row["axis"].get<std::string>().c_str(),
+                     row["metric"].get<std::string>().c_str(), row["n"].get<std::size_t>(),
+                     cell(row["p5"]).c_str(), cell(row["p50"]).c_str(), cell(row["p95"]).c_str());
       }
     }
     return 0;
@@ -323,21 +332,12 @@ int Run(const std::vector<std::string>& args) {
   const auto results = RunBatch(*sim, duration);
 
   std::FILE* table = stdout;
-  if (!out.empty()) {
-    const std::string text = format == "json" ? EncodeSeriesJson(results, MetaOf(*sim, duration))
-                                              : EncodeSeriesCsv(results);
-    if (out == "-") {
-      std::fwrite(text.data(), 1, text.size(), stdout);
-      table = stderr;
-    } else {
-      std::ofstream f(out, std::ios::binary);
-      f << text;
-      if (!f) {
-        std::fprintf(stderr, "quadlab run: cannot write '%s'\n", out.c_str());
-        return 2;
-      }
-    }
-  }
+  if (!out.empty() &&
+      !WriteOutput(out,
+                   format == "json" ? EncodeSeriesJson(results, MetaOf(*sim, duration))
+                                    : EncodeSeriesCsv(results),
+                   &table))
+    return 2;
   if (!quiet) {
     std::fprintf(table, "scenario %s, %g s, seed %llu, dt %g s\n", cfg.scenario.c_str(), duration,
                  static_cast<unsigned long long>(cfg.seed), cfg.dt);

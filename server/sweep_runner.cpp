@@ -130,8 +130,8 @@ Json SweepToJson(const SweepSpec& spec, const std::vector<SweepMember>& members,
       }
       cols[spec.envelope_columns[c]] = std::move(bands);
     }
-    vehicles.push_back({{"controller", ControllerId(spec.config.controllers[v])},
-                        {"columns", std::move(cols)}});
+    vehicles.push_back(
+        {{"controller", ControllerId(spec.config.controllers[v])}, {"columns", std::move(cols)}});
   }
   e["vehicles"] = std::move(vehicles);
   j["envelope"] = std::move(e);
