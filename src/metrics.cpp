@@ -13,32 +13,10 @@ void AxisMetricsAccumulator::Start(double t0, double y0, double target, double b
   target_ = target;
   band_ = band;
   recovery_tol_ = recovery_tol;
-}
-
-void AxisMetricsAccumulator::Add(double t, double y, double e, double u, double h) {
-  const double ae = std::fabs(e);
-  iae_ += ae * h;
-  ise_ += e * e * h;
-  itae_ += (t - t0_) * ae * h;
-  if (std::isfinite(u)) {
-    effort_ += u * u * h;
-    if (std::isfinite(u_last_)) tv_ += std::fabs(u - u_last_);
-    u_last_ = u;
-  }
-  const double step = target_ - y0_;
-  if (std::fabs(step) > 1e-9) {
-    const double frac = (y - y0_) / step;  // progress along the step
-    if (std::isnan(t10_) && frac >= 0.1) t10_ = t;
-    if (std::isnan(t90_) && frac >= 0.9) t90_ = t;
-    max_beyond_ = std::max(max_beyond_, (frac - 1.0) * 100.0);
-    if (ae > band_ * std::fabs(step)) t_out_band_ = t;
-  }
-  if (!std::isnan(t_dist_)) {
-    peak_ = std::max(peak_, ae);
-    if (ae > recovery_tol_) t_out_recovery_ = t;
-  }
-  t_last_ = t;
-  e_last_ = e;
+  step_ = target - y0;
+  has_step_ = std::fabs(step_) > 1e-9;
+  band_abs_ = band * std::fabs(step_);
+  y_ext_ = step_ > 0 ? -kInf : kInf;
 }
 
 void AxisMetricsAccumulator::OnDisturbance(double t) {
@@ -56,7 +34,8 @@ AxisMetrics AxisMetricsAccumulator::Result() const {
   m.steady_state_error = e_last_;
   if (std::fabs(target_ - y0_) > 1e-9 && !std::isnan(t_last_)) {
     if (!std::isnan(t10_) && !std::isnan(t90_)) m.rise_time = t90_ - t10_;
-    m.overshoot = max_beyond_;
+    // max(0, overshoot of every sample): the maximum is that of the extreme sample.
+    m.overshoot = std::max(0.0, ((y_ext_ - y0_) / step_ - 1.0) * 100.0);
     // Settled once inside the band after the last exit; never left the band: 0.
     if (std::isnan(t_out_band_)) {
       m.settling_time = 0;

@@ -2,6 +2,8 @@
 // the CLI and the live dashboard share one implementation.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace quadlab {
@@ -26,7 +28,36 @@ class AxisMetricsAccumulator {
   void Start(double t0, double y0, double target, double band, double recovery_tol);
   /// Adds one sample at time t: measured y, error e = ref - y (wrapped for yaw), input u, and
   /// integration weight h (s). Pass u = NaN for an axis without its own input.
-  void Add(double t, double y, double e, double u, double h);
+  void Add(double t, double y, double e, double u, double h) {
+    const double ae = std::fabs(e);
+    iae_ += ae * h;
+    ise_ += e * e * h;
+    itae_ += (t - t0_) * ae * h;
+    if (std::isfinite(u)) {
+      effort_ += u * u * h;
+      if (std::isfinite(u_last_)) tv_ += std::fabs(u - u_last_);
+      u_last_ = u;
+    }
+    if (has_step_) {
+      if (rising_) {
+        const double frac = (y - y0_) / step_;  // progress along the step
+        if (std::isnan(t10_) && frac >= 0.1) t10_ = t;
+        if (std::isnan(t90_) && frac >= 0.9) t90_ = t;
+        rising_ = std::isnan(t10_) || std::isnan(t90_);
+      }
+      // The overshoot is a non-decreasing function of y in the step's direction (rounded
+      // subtraction, division and product are monotonic), so its maximum is its value at the
+      // extreme y: the same number as taking the maximum sample by sample.
+      if (step_ > 0 ? y > y_ext_ : y < y_ext_) y_ext_ = y;
+      if (ae > band_abs_) t_out_band_ = t;
+    }
+    if (!std::isnan(t_dist_)) {
+      peak_ = std::max(peak_, ae);
+      if (ae > recovery_tol_) t_out_recovery_ = t;
+    }
+    t_last_ = t;
+    e_last_ = e;
+  }
   /// Marks a disturbance onset at t: peak deviation and recovery are measured from here on.
   void OnDisturbance(double t);
   AxisMetrics Result() const;
@@ -34,10 +65,15 @@ class AxisMetricsAccumulator {
 
  private:
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
   double t0_{0}, y0_{0}, target_{0}, band_{0.02}, recovery_tol_{0.0175};
   double t_last_{kNaN}, e_last_{kNaN};
   double t10_{kNaN}, t90_{kNaN};
-  double max_beyond_{0};     // max of (y - target) * sign(step)
+  double step_{0};           // target - y0
+  bool has_step_{false};     // |step| > 1e-9
+  bool rising_{true};        // 10 % or 90 % not reached yet
+  double band_abs_{0};       // band |step|
+  double y_ext_{-kInf};      // extreme y in the step's direction (max if step > 0, else min)
   double t_out_band_{kNaN};  // last time |e| > band |step|
   double iae_{0}, ise_{0}, itae_{0}, effort_{0}, tv_{0};
   double u_last_{kNaN};

@@ -102,6 +102,7 @@ Simulation::Simulation(const SimConfig& cfg, const Params& params)
 
 void Simulation::Reset() {
   k_ = 0;
+  to_sample_ = sample_every_;
   divergence_.clear();
   ref_.start = 0;  // a path restarts with the run
   dist_.Rewind();  // the same disturbances (and noise realisation) from t = 0
@@ -197,7 +198,10 @@ bool Simulation::Step() {
     for (int a = 0; a < 6; ++a) v.metrics[a].Add(tn, y[a], e[a], uu[a], h);
   }
   CheckDivergence();
-  return k_ % sample_every_ == 0;
+  // A countdown instead of k_ % sample_every_ (an integer division every step).
+  if (--to_sample_ > 0) return false;
+  to_sample_ = sample_every_;
+  return true;
 }
 
 void Simulation::CheckDivergence() {

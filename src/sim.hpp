@@ -121,6 +121,7 @@ class Simulation {
   std::vector<Vehicle> vehicles_;
   std::int64_t k_{0};
   std::int64_t sample_every_{10};
+  std::int64_t to_sample_{10};  // steps until the next sample (k_ % sample_every_ == 0)
   std::string divergence_;
   DivergenceLimits limits_{};
 };

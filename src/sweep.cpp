@@ -108,9 +108,12 @@ SweepMember RunSweepMember(const SweepSpec& s, std::size_t index) {
     }
   };
   record();
-  for (std::int64_t k = 1; k <= steps; ++k) {
+  for (std::int64_t k = 1, to_record = every; k <= steps; ++k) {
     if (!sim.diverged()) sim.Step();
-    if (k % every == 0) record();
+    if (--to_record == 0) {  // k % every == 0, without a division every step
+      record();
+      to_record = every;
+    }
   }
   if (sim.diverged()) {
     m.divergence = sim.divergence_reason();
