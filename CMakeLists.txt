@@ -17,6 +17,12 @@ option(QUADLAB_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 add_compile_options(-Wall -Wextra)
 if(QUADLAB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # GCC 12's -Wmaybe-uninitialized fires inside libstdc++'s <regex> (std::function in
+  # _NFA::_M_insert_repeat) once ASan instruments it: a known false positive of the sanitizer
+  # build only. The Release build keeps the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(QUADLAB_TSAN)
