@@ -1,6 +1,9 @@
 #include "api.hpp"
 
 #include <charconv>
+#include <stdexcept>
+
+#include "sweep_runner.hpp"
 
 namespace quadlab {
 
@@ -68,6 +71,33 @@ Result<std::vector<SeriesResult>> RunSimulate(const SimulateSpec& spec, BatchMet
   auto runs = RunBatch(sim, spec.duration);
   if (meta) *meta = MetaOf(sim, spec.duration);
   return runs;
+}
+
+Result<Json> RunSimulateSweep(const SimulateSpec& spec, unsigned threads) {
+  if (!spec.sweep) return MakeError(422, "invalid", "no sweep in the request", "sweep");
+  const SweepRequest& w = *spec.sweep;
+  {
+    Params check;  // the common parameters: unknown keys, types and ranges in one 422
+    if (auto e = ApplyPatchRequest(check, spec.params)) return *e;
+  }
+  SweepSpec s;
+  s.config = spec.config;
+  s.duration = spec.duration;
+  s.params = spec.params.values;
+  s.disturbances = spec.disturbances;
+  s.param_sets = w.param_sets;
+  s.seeds = w.seeds;
+  s.ranges = UncertaintyRanges{w.mass, w.inertia, w.drag, w.disturbance};
+  s.envelope_period = w.envelope_period;
+  s.envelope_columns = w.envelope_columns;
+  if (const std::string e = ValidateSweep(s); !e.empty())
+    return MakeError(422, "invalid", "sweep: " + e, "sweep");
+  try {
+    const auto members = RunSweepParallel(s, threads);
+    return SweepToJson(s, members, ComputeEnvelope(s, members));
+  } catch (const std::invalid_argument& e) {
+    return MakeError(422, "invalid", std::string("sweep: ") + e.what(), "sweep");
+  }
 }
 
 Api::Api(SessionManager& sessions, ApiOptions opt) : sessions_(sessions), opt_(std::move(opt)) {
@@ -361,8 +391,10 @@ void Api::BuildRoutes() {
     Route r;
     r.method = "POST", r.path = "/api/simulate", r.pattern = "/api/simulate";
     r.operation_id = "simulate";
-    r.summary = "Batch run faster than real time: series + metrics per vehicle (JSON or CSV)";
-    r.request_schema = "SimulateSpec", r.response_schema = "Series";
+    r.summary =
+        "Batch run faster than real time: series + metrics per vehicle (JSON or CSV); with "
+        "\"sweep\": many runs on all cores, per-run metrics, percentiles and envelopes";
+    r.request_schema = "SimulateSpec", r.response_schema = "SimulateResult";
     r.query = {"format"};
     r.handler = [this, lim](const ApiRequest& q) {
       auto fmt = Format(q);
@@ -375,6 +407,14 @@ void Api::BuildRoutes() {
             MakeError(503, "limit_reached", "too many batch runs at once; retry shortly"));
       }
       SlotGuard guard{active_batches_};
+      if (spec.value().sweep) {
+        if (fmt.value() == "csv")
+          return ErrorResponse(MakeError(
+              422, "invalid", "format=csv is not available for a sweep (JSON only)", "format"));
+        auto out = RunSimulateSweep(spec.value());
+        if (!out) return ErrorResponse(out.error());
+        return JsonResponse(200, out.value());
+      }
       BatchMeta meta;
       auto runs = RunSimulate(spec.value(), &meta);
       if (!runs) return ErrorResponse(runs.error());

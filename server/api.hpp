@@ -48,6 +48,10 @@ struct Route {
   std::function<ApiResponse(const ApiRequest&)> handler;
 };
 
+/// POST /api/simulate with a "sweep" member: every member on `threads` threads (0: all
+/// cores), answered as SweepToJson (server/sweep_runner.hpp); 422 if the sweep is invalid.
+Result<Json> RunSimulateSweep(const SimulateSpec& spec, unsigned threads = 0);
+
 struct ApiOptions {
   std::size_t max_concurrent_batches{2};  // POST /api/simulate running at once
   std::string version{"0.0.0"};

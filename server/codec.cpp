@@ -773,6 +773,119 @@ Result<SessionSpec> DecodeSessionSpec(std::string_view body, const DecodeLimits&
   });
 }
 
+namespace {
+
+/// The "sweep" member; `s` is the rest of the request (duration, sample period, controllers).
+Result<SweepRequest> DecodeSweepJson(const Json& j, const SimulateSpec& s,
+                                     const DecodeLimits& lim) {
+  if (!j.is_object()) return BadType("sweep", "an object");
+  if (auto e =
+          CheckKeys(j, "sweep",
+                    {"param_sets", "seeds", "uncertainty", "envelope_period", "envelope_columns"}))
+    return *e;
+  if (s.reference)
+    return MakeError(422, "invalid", "reference cannot be combined with sweep", "reference");
+  SweepRequest w;
+  if (auto it = j.find("param_sets"); it != j.end()) {
+    if (!it->is_array()) return BadType("sweep.param_sets", "an array of parameter objects");
+    if (it->size() > lim.max_sweep_members) {
+      return MakeError(
+          422, "out_of_range",
+          "sweep.param_sets has more than " + std::to_string(lim.max_sweep_members) + " entries",
+          "sweep.param_sets");
+    }
+    for (std::size_t i = 0; i < it->size(); ++i) {
+      const std::string f = "sweep.param_sets[" + std::to_string(i) + "]";
+      auto p = DecodeParamPatchJson((*it)[i], lim);
+      if (!p) {
+        ApiError e = p.error();
+        e.field = f;
+        e.message = f + ": " + e.message;
+        return e;
+      }
+      // Unknown keys, wrong types and ranges: one 422 listing every error of this set.
+      Params check;
+      std::vector<ParamError> errors = p.value().errors;
+      auto range = ApplyParamPatch(check, p.value().values);
+      errors.insert(errors.end(), range.begin(), range.end());
+      if (!errors.empty()) {
+        ApiError e = ParamErrorsToApiError(errors);
+        e.field = f;
+        e.message = f + ": " + e.message;
+        return e;
+      }
+      w.param_sets.push_back(p.value().values);
+    }
+  }
+  std::optional<std::uint64_t> seeds;
+  if (auto e = ReadUnsigned(j, "sweep", "seeds", 0, lim.max_sweep_members, seeds)) return *e;
+  if (seeds) w.seeds = static_cast<std::size_t>(*seeds);
+  if (auto it = j.find("uncertainty"); it != j.end()) {
+    if (!it->is_object()) return BadType("sweep.uncertainty", "an object");
+    if (auto e = CheckKeys(*it, "sweep.uncertainty", {"mass", "inertia", "drag", "disturbance"}))
+      return *e;
+    std::optional<double> v;
+    double* dst[] = {&w.mass, &w.inertia, &w.drag, &w.disturbance};
+    const char* names[] = {"mass", "inertia", "drag", "disturbance"};
+    for (int k = 0; k < 4; ++k) {
+      v.reset();
+      if (auto e = ReadNumber(*it, "sweep.uncertainty", names[k], 0, 0.5, v)) return *e;
+      if (v) *dst[k] = *v;
+    }
+    if (w.seeds == 0 && (w.mass > 0 || w.inertia > 0 || w.drag > 0 || w.disturbance > 0))
+      return MakeError(422, "invalid", "sweep.uncertainty needs sweep.seeds >= 1", "sweep.seeds");
+  }
+  if (w.param_sets.empty() && w.seeds == 0)
+    return MakeError(422, "invalid", "sweep needs param_sets or seeds (or both)", "sweep");
+  if (w.members() > lim.max_sweep_members) {
+    return MakeError(422, "out_of_range",
+                     "the sweep has " + std::to_string(w.members()) + " members (param_sets x " +
+                         "seeds); at most " + std::to_string(lim.max_sweep_members),
+                     "sweep");
+  }
+  const double cost = static_cast<double>(w.members()) * s.duration *
+                      static_cast<double>(s.config.controllers.size());
+  if (cost > lim.max_sweep_seconds) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.0f", lim.max_sweep_seconds);
+    return MakeError(422, "out_of_range",
+                     "members x duration x controllers is " + std::to_string(std::llround(cost)) +
+                         " simulated seconds; at most " + buf +
+                         " per request (fewer seeds or a shorter duration)",
+                     "sweep");
+  }
+  std::optional<double> period;
+  if (auto e = ReadNumber(j, "sweep", "envelope_period", s.config.sample_period,
+                          std::max(s.config.sample_period, s.duration), period))
+    return *e;
+  if (period) w.envelope_period = *period;
+  const double ratio = w.envelope_period / s.config.dt;
+  if (std::fabs(ratio - std::round(ratio)) > 1e-6 * ratio) {
+    return MakeError(422, "invalid", "sweep.envelope_period must be an integer multiple of dt",
+                     "sweep.envelope_period");
+  }
+  if (auto it = j.find("envelope_columns"); it != j.end()) {
+    if (!it->is_array()) return BadType("sweep.envelope_columns", "an array of column names");
+    const auto& cols = SampleColumns();
+    if (it->size() > cols.size()) {
+      return MakeError(422, "out_of_range", "sweep.envelope_columns has too many entries",
+                       "sweep.envelope_columns");
+    }
+    w.envelope_columns.clear();
+    for (std::size_t i = 0; i < it->size(); ++i) {
+      const std::string f = "sweep.envelope_columns[" + std::to_string(i) + "]";
+      if (!(*it)[i].is_string()) return BadType(f, "a column name");
+      const auto& c = (*it)[i].get_ref<const std::string&>();
+      if (std::find(cols.begin(), cols.end(), c) == cols.end())
+        return MakeError(422, "invalid", "unknown column '" + c.substr(0, 64) + "'", f);
+      w.envelope_columns.push_back(c);
+    }
+  }
+  return w;
+}
+
+}  // namespace
+
 Result<SimulateSpec> DecodeSimulateSpec(std::string_view body, const DecodeLimits& lim) {
   auto parsed = ParseJsonBody(body, true);
   if (!parsed) return parsed.error();
@@ -781,7 +894,7 @@ Result<SimulateSpec> DecodeSimulateSpec(std::string_view body, const DecodeLimit
     if (!j.is_object()) return BadType("the body", "a JSON object");
     if (auto e = CheckKeys(j, "",
                            {"scenario", "controllers", "duration", "params", "disturbances", "seed",
-                            "sample_period", "dt", "reference"}))
+                            "sample_period", "dt", "reference", "sweep"}))
       return *e;
     SimulateSpec s;
     std::optional<std::string> scenario;
@@ -854,6 +967,11 @@ Result<SimulateSpec> DecodeSimulateSpec(std::string_view body, const DecodeLimit
         return e;
       }
       s.reference = r.value();
+    }
+    if (auto it = j.find("sweep"); it != j.end()) {
+      auto sw = DecodeSweepJson(*it, s, lim);
+      if (!sw) return sw.error();
+      s.sweep = std::move(sw.value());
     }
     return s;
   });

@@ -3,6 +3,7 @@
 // CSV cell). Decoders never throw: they return a value or an ApiError that a handler sends as is.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <nlohmann/json.hpp>
@@ -144,10 +145,12 @@ struct DecodeLimits {
   double max_batch_duration{600};        // s
   std::size_t max_batch_samples{60001};  // per vehicle: duration / sample_period + 1
   std::size_t max_controllers{8};
-  std::size_t max_disturbances{64};  // per request
-  std::size_t max_params{1024};      // keys per patch
-  double max_reference{1000};        // |x|, |y|, |z| (m); |yaw| <= 100 rad
-  std::int64_t max_steps{100000};    // control "step"
+  std::size_t max_disturbances{64};     // per request
+  std::size_t max_params{1024};         // keys per patch
+  double max_reference{1000};           // |x|, |y|, |z| (m); |yaw| <= 100 rad
+  std::int64_t max_steps{100000};       // control "step"
+  std::size_t max_sweep_members{2000};  // POST /api/simulate with "sweep"
+  double max_sweep_seconds{40000};      // members x duration x vehicles (simulated s)
   double min_time_scale{0.1}, max_time_scale{10};
 };
 
@@ -192,6 +195,19 @@ struct SessionSpec {
 };
 Result<SessionSpec> DecodeSessionSpec(std::string_view body, const DecodeLimits& lim = {});
 
+/// The optional "sweep" member of POST /api/simulate (src/sweep.hpp): a grid of parameter
+/// sets and/or N seeds with uniform uncertainty per member.
+struct SweepRequest {
+  std::vector<std::vector<std::pair<std::string, double>>> param_sets;
+  std::size_t seeds{0};
+  double mass{0}, inertia{0}, drag{0}, disturbance{0};  // relative half-widths
+  double envelope_period{0.1};
+  std::vector<std::string> envelope_columns{"x", "y", "z", "roll", "pitch", "yaw"};
+  std::size_t members() const {
+    return std::max<std::size_t>(1, param_sets.size()) * std::max<std::size_t>(1, seeds);
+  }
+};
+
 /// POST /api/simulate.
 struct SimulateSpec {
   SimConfig config;
@@ -199,6 +215,7 @@ struct SimulateSpec {
   ParamPatchRequest params;
   std::vector<DisturbanceSpec> disturbances;  // added to the scenario's
   std::optional<ReferencePatch> reference;    // set-point override {x,y,z,yaw}
+  std::optional<SweepRequest> sweep;          // many runs: answered with SweepToJson
 };
 Result<SimulateSpec> DecodeSimulateSpec(std::string_view body, const DecodeLimits& lim = {});
 

@@ -165,6 +165,11 @@ Json Schemas() {
           {"maximum", lim.max_time_scale},
           {"default", 1}}},
         {"params", Ref("ParamPatch")}}}};
+  Json metric = Json::object();
+  for (const auto& m : MetricNames()) metric[m] = {{"type", "number"}, {"nullable", true}};
+  Json axis_metrics = Json::object();
+  for (auto a : kAxisNames)
+    axis_metrics[std::string(a)] = {{"type", "object"}, {"properties", metric}};
   sc["SimulateSpec"] = {
       {"type", "object"},
       {"additionalProperties", false},
@@ -185,7 +190,104 @@ Json Schemas() {
         {"sample_period",
          {{"type", "number"}, {"default", 0.01}, {"description", "s, an integer multiple of dt"}}},
         {"dt", {{"type", "number"}, {"minimum", 1e-4}, {"maximum", 0.01}, {"default", 0.001}}},
-        {"reference", Ref("Reference")}}}};
+        {"reference", Ref("Reference")},
+        {"sweep", Ref("Sweep")}}}};
+  Json num_array = {{"type", "array"}, {"items", {{"type", "number"}, {"nullable", true}}}};
+  sc["Sweep"] = {
+      {"type", "object"},
+      {"additionalProperties", false},
+      {"description",
+       "Many runs of the request on all cores: one member per parameter set x seed. Members "
+       "<= " +
+           std::to_string(lim.max_sweep_members) + "; members x duration x controllers <= " +
+           std::to_string(static_cast<long long>(lim.max_sweep_seconds)) +
+           " simulated s. Not with reference or ?format=csv."},
+      {"properties",
+       {{"param_sets",
+         {{"type", "array"},
+          {"maxItems", lim.max_sweep_members},
+          {"items", Ref("ParamPatch")},
+          {"description", "one member per set (applied after params)"}}},
+        {"seeds",
+         {{"type", "integer"},
+          {"minimum", 0},
+          {"maximum", lim.max_sweep_members},
+          {"description", "Monte Carlo members per parameter set: seeds seed, seed+1, ..."}}},
+        {"uncertainty",
+         {{"type", "object"},
+          {"additionalProperties", false},
+          {"description",
+           "relative half-widths of uniform draws per member: true mass, inertia, drag = "
+           "nominal x (1 + U(-w, w)); every disturbance magnitude x (1 + U(-w, w))"},
+          {"properties",
+           {{"mass", {{"type", "number"}, {"minimum", 0}, {"maximum", 0.5}}},
+            {"inertia", {{"type", "number"}, {"minimum", 0}, {"maximum", 0.5}}},
+            {"drag", {{"type", "number"}, {"minimum", 0}, {"maximum", 0.5}}},
+            {"disturbance", {{"type", "number"}, {"minimum", 0}, {"maximum", 0.5}}}}}}},
+        {"envelope_period",
+         {{"type", "number"}, {"default", 0.1}, {"description", "s, a multiple of sample_period"}}},
+        {"envelope_columns",
+         {{"type", "array"},
+          {"items", {{"type", "string"}}},
+          {"default", {"x", "y", "z", "roll", "pitch", "yaw"}}}}}}};
+  Json member = {{"type", "object"},
+                 {"properties",
+                  {{"index", {{"type", "integer"}}},
+                   {"set", {{"type", "integer"}}},
+                   {"seed", {{"type", "integer"}}},
+                   {"drawn",
+                    {{"type", "object"},
+                     {"description", "the drawn plant.dm / plant.dI / plant.dK"},
+                     {"additionalProperties", {{"type", "number"}}}}},
+                   {"status", StringEnum({"ok", "diverged"}, "")},
+                   {"reason", {{"type", "string"}, {"nullable", true}}},
+                   {"vehicles",
+                    {{"type", "array"},
+                     {"items",
+                      {{"type", "object"},
+                       {"properties",
+                        {{"controller", {{"type", "string"}}},
+                         {"metrics", {{"type", "object"}, {"properties", axis_metrics}}}}}}}}}}}};
+  Json summary_row = {{"type", "object"},
+                      {"properties",
+                       {{"controller", {{"type", "string"}}},
+                        {"axis", {{"type", "string"}}},
+                        {"metric", {{"type", "string"}}},
+                        {"n", {{"type", "integer"}}},
+                        {"mean", {{"type", "number"}, {"nullable", true}}},
+                        {"p5", {{"type", "number"}, {"nullable", true}}},
+                        {"p50", {{"type", "number"}, {"nullable", true}}},
+                        {"p95", {{"type", "number"}, {"nullable", true}}}}}};
+  Json bands = {{"type", "object"},
+                {"properties",
+                 {{"p5", num_array},
+                  {"p25", num_array},
+                  {"p50", num_array},
+                  {"p75", num_array},
+                  {"p95", num_array}}}};
+  Json env_vehicle = {{"type", "object"},
+                      {"properties",
+                       {{"controller", {{"type", "string"}}},
+                        {"columns",
+                         {{"type", "object"},
+                          {"description", "column -> {p5, p25, p50, p75, p95}: series over t"},
+                          {"additionalProperties", bands}}}}}};
+  Json envelope = {{"type", "object"},
+                   {"properties",
+                    {{"t", num_array},
+                     {"percentiles", {{"type", "array"}, {"items", {{"type", "number"}}}}},
+                     {"vehicles", {{"type", "array"}, {"items", env_vehicle}}}}}};
+  sc["SweepResult"] = {{"type", "object"},
+                       {"description", "Answer of POST /api/simulate with a sweep"},
+                       {"properties",
+                        {{"scenario", {{"type", "string"}}},
+                         {"duration", {{"type", "number"}}},
+                         {"size", {{"type", "integer"}}},
+                         {"controllers", {{"type", "array"}, {"items", {{"type", "string"}}}}},
+                         {"members", {{"type", "array"}, {"items", member}}},
+                         {"summary", {{"type", "array"}, {"items", summary_row}}},
+                         {"envelope", envelope}}}};
+  sc["SimulateResult"] = {{"oneOf", Json::array({Ref("Series"), Ref("SweepResult")})}};
   sc["Control"] = {
       {"type", "object"},
       {"additionalProperties", false},
@@ -212,11 +314,6 @@ Json Schemas() {
   Json columns = Json::object();
   for (const auto& c : SampleColumns())
     columns[c] = {{"type", "array"}, {"items", {{"type", "number"}, {"nullable", true}}}};
-  Json metric = Json::object();
-  for (const auto& m : MetricNames()) metric[m] = {{"type", "number"}, {"nullable", true}};
-  Json axis_metrics = Json::object();
-  for (auto a : kAxisNames)
-    axis_metrics[std::string(a)] = {{"type", "object"}, {"properties", metric}};
   sc["Series"] = {
       {"type", "object"},
       {"description", "Batch result or history; CSV with ?format=csv (columns t,controller,...)"},
@@ -288,7 +385,8 @@ Json BuildOpenApi(const std::vector<Route>& routes, const std::string& version) 
     Json schema = r.response_schema.empty() ? Json{{"type", "object"}} : Ref(r.response_schema);
     if (r.content_type == "application/json") {
       content["application/json"] = {{"schema", schema}};
-      if (r.response_schema == "Series") content["text/csv"] = {{"schema", {{"type", "string"}}}};
+      if (r.response_schema == "Series" || r.response_schema == "SimulateResult")
+        content["text/csv"] = {{"schema", {{"type", "string"}}}};
     } else {
       content[r.content_type] = {{"schema", {{"type", "string"}}}};
     }
