@@ -35,6 +35,8 @@ std::string_view DefaultCode(int status) {
   switch (status) {
     case 400:
       return "bad_request";
+    case 403:
+      return "forbidden_origin";
     case 404:
       return "not_found";
     case 405:
@@ -71,6 +73,7 @@ struct HttpServer::Impl {
   std::atomic<bool> stopping{false};
   std::atomic<bool> stopped{false};
   int port{-1};
+  int listen_fd{-1};  // the listening socket (set by the socket-options hook)
   std::vector<std::pair<std::string, std::regex>> route_patterns;  // method, regex
 
   static SessionOptions WithLimits(const ServerOptions& o) { return o.session; }
@@ -108,6 +111,16 @@ bool HttpServer::HostAllowed(const std::string& host_header, const ServerOptions
   // Bound to every interface: any IP literal is fine (DNS rebinding needs a host name).
   if ((bind == "0.0.0.0" || bind == "::") && IsIpLiteral(host)) return true;
   return false;
+}
+
+bool HttpServer::OriginAllowed(const std::string& origin, const ServerOptions& opt, int port) {
+  // An origin is scheme://host[:port] with no path; this server speaks plain http only.
+  const std::string o = Lower(origin);
+  constexpr std::string_view kScheme = "http://";
+  if (o.size() <= kScheme.size() || o.compare(0, kScheme.size(), kScheme) != 0) return false;
+  const std::string host = o.substr(kScheme.size());
+  if (host.find('/') != std::string::npos) return false;
+  return HostAllowed(host, opt, port);
 }
 
 void HttpServer::Impl::ServeEvents(const httplib::Request& req, httplib::Response& res) {
@@ -153,7 +166,13 @@ void HttpServer::Impl::ServeEvents(const httplib::Request& req, httplib::Respons
         st->msgs.clear();
         if (stopping ||
             !st->hub->Wait(st->cursor, std::chrono::milliseconds(heartbeat), st->msgs)) {
-          sink.done();  // session deleted or server stopping: end the stream
+          // Server stopping: drop the connection (false) rather than end the response cleanly.
+          // After a clean end httplib keeps the connection for the client's next request, up
+          // to keep_alive_timeout_s, and Stop() joins every worker: with 100 open streams whose
+          // clients keep their connections (as browsers do), Stop() took 2.0 s
+          // (tests/server/faults_test.cpp, ShutdownWithHundredOpenStreams...).
+          if (stopping) return false;
+          sink.done();  // session deleted: end the stream
           return true;
         }
         if (st->msgs.empty()) return sink.write(": hb\n\n", 6);
@@ -175,6 +194,16 @@ void HttpServer::Impl::Setup() {
   svr.set_write_timeout(opt.write_timeout_s, 0);
   svr.set_payload_max_length(opt.max_body);
   svr.set_default_headers({{"X-Content-Type-Options", "nosniff"}});
+  // httplib 0.11 listens with a backlog of 5 (CPPHTTPLIB_LISTEN_BACKLOG, compiled into the
+  // .so): a burst of connections (100 streams opened at once in
+  // tests/server/faults_test.cpp; EventSources of many tabs reconnecting after a restart)
+  // overflowed it, the kernel dropped handshakes and clients waited 1, 3, 7 s... for their
+  // SYN retries. Keep httplib's socket options, remember the socket, and listen() again with
+  // a larger backlog once bound (Start(); Linux updates the backlog of a listening socket).
+  svr.set_socket_options([this](socket_t sock) {
+    httplib::default_socket_options(sock);
+    listen_fd = sock;
+  });
 
   svr.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     using HR = httplib::Server::HandlerResponse;
@@ -189,6 +218,31 @@ void HttpServer::Impl::Setup() {
                                "the Host header does not name this server (DNS rebinding "
                                "protection); use http://localhost:" +
                                    std::to_string(port)));
+      return HR::Handled;
+    }
+    // Cross-site requests (docs/security.md): a page of any web site can make the user's
+    // browser send requests to 127.0.0.1. Browsers name that page in `Origin` on every
+    // POST/PATCH/DELETE (also "simple" no-cors ones and form posts) and on every CORS request
+    // (fetch, EventSource). The dashboard is served by this server, so its requests carry this
+    // server's own origin or none; any other Origin (another site, another local port, "null"
+    // from a sandboxed frame or file://) is refused before the request can change anything.
+    // No Access-Control-Allow-Origin header is ever sent, so a cross-site page cannot read
+    // any answer either. Clients that are not browsers (curl, scripts) send no Origin.
+    if (req.has_header("Origin") &&
+        !HttpServer::OriginAllowed(req.get_header_value("Origin"), opt, port)) {
+      SendError(res, MakeError(403, "forbidden_origin",
+                               "requests from another web site (Origin: " +
+                                   req.get_header_value("Origin").substr(0, 100) +
+                                   ") are not accepted; open http://localhost:" +
+                                   std::to_string(port) + "/ instead"));
+      res.set_header("Connection", "close");
+      return HR::Handled;
+    }
+    // httplib decodes %00 into the path and its file handler then opens the path's c_str():
+    // GET /index.html%00.txt served index.html (tests/server/bad_input_test.cpp). Not a way
+    // out of the web root (the part before the NUL is validated), but no name has a NUL.
+    if (req.path.find('\0') != std::string::npos) {
+      SendError(res, MakeError(400, "bad_request", "the path contains a NUL byte"));
       return HR::Handled;
     }
     const bool has_body_method = req.method == "POST" || req.method == "PATCH" ||
@@ -206,7 +260,8 @@ void HttpServer::Impl::Setup() {
     if (!cl.empty()) {
       char* end = nullptr;
       const unsigned long long v = std::strtoull(cl.c_str(), &end, 10);
-      if (end == cl.c_str() || *end != '\0') {
+      // Digits only: strtoull also takes "-2" (as 2^64 - 2) and leading blanks.
+      if (end == cl.c_str() || *end != '\0' || cl.find_first_not_of("0123456789") != cl.npos) {
         SendError(res, MakeError(400, "bad_request", "bad Content-Length"));
         res.set_header("Connection", "close");
         return HR::Handled;
@@ -219,7 +274,11 @@ void HttpServer::Impl::Setup() {
       }
       length = static_cast<std::size_t>(v);
     }
-    if (length > 0) {
+    // A body must be JSON. A Content-Type that is given must be JSON even with no body: an
+    // empty text/plain form post (a "simple" cross-site request from a browser too old to send
+    // Origin) would otherwise reach POST /api/sessions, whose spec may be empty, and create a
+    // session (found by tests/server/bad_input_test.cpp).
+    if (length > 0 || req.has_header("Content-Type")) {
       const std::string ct = Lower(req.get_header_value("Content-Type"));
       const std::string media = ct.substr(0, ct.find(';'));
       if (media != "application/json") {
@@ -341,6 +400,7 @@ bool HttpServer::Start(std::string* error) {
     d.sessions.StopAll();
     return fail("cannot bind " + d.opt.bind + ":" + std::to_string(d.opt.port));
   }
+  if (d.listen_fd >= 0) ::listen(d.listen_fd, SOMAXCONN);  // see Setup(): backlog 5 -> 4096
   d.listener = std::thread([&d] { d.svr.listen_after_bind(); });
   for (int i = 0; i < 200 && !d.svr.is_running(); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));

@@ -53,6 +53,9 @@ class HttpServer {
   /// True if `host` (a Host header value) names this server: localhost, the bound address or
   /// an allowed name, with this port or none. Exposed for tests.
   static bool HostAllowed(const std::string& host, const ServerOptions& opt, int port);
+  /// True if `origin` (an Origin header value) is this server's own: http:// and a host that
+  /// HostAllowed accepts. Any other origin is a page of another site (403). Exposed for tests.
+  static bool OriginAllowed(const std::string& origin, const ServerOptions& opt, int port);
 
  private:
   struct Impl;
