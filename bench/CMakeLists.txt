@@ -24,3 +24,7 @@ gtest_discover_tests(baseline_equivalence_test DISCOVERY_TIMEOUT 60 PROPERTIES L
 # N steps of one vehicle, for callgrind instruction counts (bench/callgrind_step.sh).
 add_executable(step_profile ${CMAKE_CURRENT_SOURCE_DIR}/step_profile.cpp)
 target_link_libraries(step_profile PRIVATE quadlab_core quadlab_baseline_c)
+
+# Live fan-out load tool (SSE clients, REST and command latency, cost growth): docs/performance.md.
+add_executable(fanout_load ${CMAKE_CURRENT_SOURCE_DIR}/fanout_load.cpp)
+target_link_libraries(fanout_load PRIVATE httplib::httplib Threads::Threads)

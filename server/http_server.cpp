@@ -189,6 +189,9 @@ void HttpServer::Impl::ServeEvents(const httplib::Request& req, httplib::Respons
 void HttpServer::Impl::Setup() {
   const std::size_t threads = opt.threads ? opt.threads : opt.max_streams + 32;
   svr.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  // No Nagle: httplib writes the headers and the body separately, and the second small write
+  // waited for the client's delayed ACK (a PATCH answered in 44 ms instead of < 1 ms).
+  svr.set_tcp_nodelay(true);
   svr.set_keep_alive_timeout(opt.keep_alive_timeout_s);
   svr.set_read_timeout(opt.read_timeout_s, 0);
   svr.set_write_timeout(opt.write_timeout_s, 0);

@@ -162,17 +162,31 @@ void Session::Run() {
   using Clock = std::chrono::steady_clock;
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / std::max(1.0, opt_.frame_rate)));
+  // A command (wake_) publishes a frame at once instead of at the next tick, but not sooner
+  // than a quarter period after the previous frame: commands reach the page within a few ms,
+  // and a client spamming commands cannot multiply the frame rate by more than 4.
+  const auto min_gap = period / 4;
   auto last = Clock::now();
   auto next = last + period;
   std::unique_lock lk(m_);
   while (!stop_) {
-    cv_.wait_until(lk, next, [&] { return stop_; });
+    cv_.wait_until(lk, next, [&] { return stop_ || wake_; });
     if (stop_) break;
+    bool early = false;
+    if (wake_ && Clock::now() < next) {
+      const auto earliest = std::min(next, last + min_gap);
+      cv_.wait_until(lk, earliest, [&] { return stop_; });
+      if (stop_) break;
+      early = Clock::now() < next;
+    }
+    wake_ = false;
     const auto now = Clock::now();
     const double wall = std::chrono::duration<double>(now - last).count();
     last = now;
-    next += period;
-    if (next <= now) next = now + period;  // missed ticks are skipped, not replayed
+    if (!early) {
+      next += period;
+      if (next <= now) next = now + period;  // missed ticks are skipped, not replayed
+    }
     const bool running = !paused_ && !sim_->diverged();
     std::int64_t n = 0;
     if (running) {
@@ -193,6 +207,12 @@ void Session::Run() {
     }
     if (running || dirty_) PublishFrameLocked();
   }
+}
+
+void Session::WakeLocked() {
+  dirty_ = true;
+  wake_ = true;
+  cv_.notify_all();  // the session thread re-checks once the caller releases m_
 }
 
 SessionStatus Session::StatusLocked() const {
@@ -332,7 +352,7 @@ Result<Json> Session::PatchParams(const ParamPatchRequest& req) {
     if (const ParamInfo* info = FindParam(k)) changed[k] = Num(GetParam(sim_->params(), *info));
   }
   PublishParamsLocked();
-  dirty_ = true;
+  WakeLocked();
   return Json{{"session", id_}, {"changed", std::move(changed)}};
 }
 
@@ -346,7 +366,7 @@ Result<Json> Session::SetReference(const ReferencePatch& r) {
   traj.z = ref.z;
   traj.yaw = ref.yaw;
   sim_->SetReference(traj);
-  dirty_ = true;
+  WakeLocked();
   return Json{{"session", id_}, {"reference", ReferenceToJson(sim_->CurrentReference())}};
 }
 
@@ -363,21 +383,21 @@ Result<std::uint64_t> Session::AddDisturbance(const DisturbanceSpec& s) {
                          " disturbances per session; clear some first");
   }
   const std::uint64_t id = sim_->disturbances().Add(s);
-  dirty_ = true;
+  WakeLocked();
   return id;
 }
 
 bool Session::RemoveDisturbance(std::uint64_t id) {
   std::lock_guard lk(m_);
   const bool ok = sim_->disturbances().Remove(id);
-  if (ok) dirty_ = true;
+  if (ok) WakeLocked();
   return ok;
 }
 
 void Session::ClearDisturbances() {
   std::lock_guard lk(m_);
   sim_->disturbances().Clear();
-  dirty_ = true;
+  WakeLocked();
 }
 
 Result<Json> Session::Control(const ControlRequest& c) {
@@ -434,7 +454,7 @@ Result<Json> Session::Control(const ControlRequest& c) {
     case A::kNone:
       break;
   }
-  dirty_ = true;
+  WakeLocked();
   const std::string why =
       c.action == A::kNone ? std::string("time_scale") : std::string(ActionId(c.action));
   PublishStatusLocked(why);

@@ -121,6 +121,7 @@ class Session {
   void AdvanceLocked(std::int64_t steps);
   void RecordSamplesLocked();
   void PublishFrameLocked();
+  void WakeLocked();  // dirty_ and wake the session thread
   void PublishStatusLocked(std::string_view why);
   void PublishParamsLocked();
   void ResetHistoryLocked();
@@ -138,6 +139,7 @@ class Session {
   bool realtime_{true};
   bool was_diverged_{false};
   bool dirty_{true};  // something changed: publish a frame even when paused
+  bool wake_{false};  // a command came: publish the next frame now, not at the next tick
   double time_scale_{1};
   double rtf_{0};
   double budget_{0};  // sim seconds owed to the wall clock
