@@ -308,6 +308,32 @@ await check('the Paper view runs §4.1 and §4.2 and draws Fig. 3–10 beside th
   await until('the live plots to have data again', () => q(() => window.quadlab.plots.debug().plots.every((p) => p.hasData)), 5000);
 });
 
+await check('the Monte Carlo panel runs a sweep and draws p5–p95 envelopes and the summary', async () => {
+  try {
+    await page.click('#btn-mode-paper');
+    await page.fill('#sweep-seeds', '8');
+    await page.fill('#sweep-duration', '3');
+    await page.click('#sweep-run');
+    const d = await until('the sweep to be drawn', async () => {
+      const x = await q(() => window.quadlab.paper.sweep.debug());
+      return x.runs >= 1 && !x.busy ? x : null;
+    }, 60000, 200);
+    assert(!d.error, `sweep error: ${d.error}`);
+    assert(d.size === 8, `sweep size ${d.size}`);
+    assert(d.plots.length === 6 && d.plots.every((p) => p.points >= 30), `envelope points: ${JSON.stringify(d.plots)}`);
+    assert(d.summaryRows > 5, `summary rows: ${d.summaryRows}`);
+    const ordered = await q(() => {
+      const env = window.quadlab.paper.sweep.result.envelope.vehicles[0].columns;
+      return Object.values(env).every((b) => b.p5.every((v, k) => v === null || (v <= b.p50[k] && b.p50[k] <= b.p95[k])));
+    });
+    assert(ordered, 'envelope not ordered p5 <= p50 <= p95');
+    await page.evaluate(() => document.getElementById('sweep-panel').scrollIntoView());
+    await shot('sweep-envelope.png');
+  } finally {
+    await page.click('#btn-mode-live').catch(() => {});
+  }
+});
+
 // Pick a slider: an ADRC ESO gain if there is one (the issue's example), else the first one.
 let sliderKey = null;
 await check('moving a slider changes the server\'s parameter', async () => {

@@ -7,6 +7,7 @@ import { axisOpts, padRange, MIN_SPAN, DEG_COLUMNS, DASH_REF } from './plots.js'
 import { vehicleColor } from './colors.js';
 import { RAD2DEG, ANGLE_AXES } from './units.js';
 import { ROWS as METRIC_ROWS, cell } from './metrics_table.js';
+import { SweepPanel } from './sweep_panel.js';
 
 const CONTROLLERS = ['pid-adrc', 'smc'];
 const LABEL = { 'pid-adrc': 'PID/ADRC', smc: 'SMC' };
@@ -148,7 +149,7 @@ export class PaperView {
       this.buildPlots();
       this.run();
     }
-    requestAnimationFrame(() => this.fit());
+    requestAnimationFrame(() => { this.fit(); this.sweep.fit(); });
   }
 
   buildDom() {
@@ -187,6 +188,8 @@ export class PaperView {
       exp.figsEl = figs;
       scroll.append(section);
     }
+    this.sweep = new SweepPanel(this.api);
+    scroll.append(this.sweep.section);
     this.root.replaceChildren(bar, scroll);
   }
 
