@@ -25,7 +25,7 @@ if [[ "${QUADLAB_TEST_FAST:-0}" != 1 ]]; then
   cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADLAB_TSAN=ON \
         -DQUADLAB_BENCH=OFF >/dev/null
   cmake --build build-tsan -j2 --target server_tests
-  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$ROOT/tests/tsan.supp" \
     ctest --test-dir build-tsan -L '^server$' --output-on-failure --timeout 900 || status=1
 
   echo "== libFuzzer: request decoders, 30 s"

@@ -64,9 +64,9 @@ struct AttitudeTrig {
 };
 
 inline void SinCos(double a, double& s, double& c) {
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(__clang__)
   __builtin_sincos(a, &s, &c);  // one call, the same values as sin(a) and cos(a)
-#else
+#else  // clang has no __builtin_sincos; it fuses sin + cos into sincos itself at -O2
   s = std::sin(a);
   c = std::cos(a);
 #endif
