@@ -501,8 +501,10 @@ TEST_F(ServerTest, ConcurrentStreamsAllReceiveFrames) {
   std::vector<std::size_t> counts(4, 0);
   for (int i = 0; i < 4; ++i) {
     threads.emplace_back(
-        [&, i] { counts[i] = ReadEvents(Port(), "/api/sessions/default/events", 0.8).size(); });
+        [&, i] { counts[i] = ReadEvents(Port(), "/api/sessions/default/events", 2.0).size(); });
   }
+  // Every stream gets frames (> 10 Hz even under ThreadSanitizer on a loaded 2-core machine;
+  // the 60 Hz rate itself is FramesAt60HzWithIncreasingIdAndWallClockTime's business).
   // REST keeps answering while the streams are open.
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   EXPECT_EQ(GetJson("/api/health")["status"], "ok");
