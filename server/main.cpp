@@ -9,11 +9,12 @@
 
 namespace {
 void Usage(std::FILE* f) {
-  std::fprintf(f,
-               "usage: quadlab run   [--scenario ID] [--controllers a,b] [--duration S] [--seed N]\n"
-               "                     [--format csv|json] [--out FILE] [--sample-period S]\n"
-               "       quadlab serve [--port 8080] [--bind 127.0.0.1] [--web-root DIR] ...\n"
-               "       quadlab run --help | quadlab serve --help for every option\n");
+  std::fprintf(
+      f,
+      "usage: quadlab run   [--scenario ID] [--controllers a,b] [--duration S] [--seed N]\n"
+      "                     [--format csv|json] [--out FILE] [--sample-period S]\n"
+      "       quadlab serve [--port 8080] [--bind 127.0.0.1] [--web-root DIR] ...\n"
+      "       quadlab run --help | quadlab serve --help for every option\n");
 }
 }  // namespace
 

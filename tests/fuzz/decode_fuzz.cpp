@@ -40,8 +40,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (!errors.empty() || !r.value().errors.empty()) {
           // All or nothing: a rejected patch leaves every value as it was.
           if (!errors.empty())
-            for (const auto& row : ParamTable())
-              Check(GetParam(p, row) == GetParam(before, row));
+            for (const auto& row : ParamTable()) Check(GetParam(p, row) == GetParam(before, row));
         } else {
           for (const auto& row : ParamTable()) {
             const double v = GetParam(p, row);
@@ -57,15 +56,22 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (r) Check(ValidateDisturbance(r.value()).empty());
       break;
     }
-    case 2: CheckError(DecodeSessionSpec(body)); break;
+    case 2:
+      CheckError(DecodeSessionSpec(body));
+      break;
     case 3: {
       auto r = DecodeSimulateSpec(body);
       CheckError(r);
-      if (r) Check(r.value().duration >= 0 && r.value().duration <= DecodeLimits{}.max_batch_duration);
+      if (r)
+        Check(r.value().duration >= 0 && r.value().duration <= DecodeLimits{}.max_batch_duration);
       break;
     }
-    case 4: CheckError(DecodeReference(body)); break;
-    case 5: CheckError(DecodeControl(body)); break;
+    case 4:
+      CheckError(DecodeReference(body));
+      break;
+    case 5:
+      CheckError(DecodeControl(body));
+      break;
     case 6: {
       auto r = DecodeSince(body);
       CheckError(r);
