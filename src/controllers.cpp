@@ -137,8 +137,9 @@ ControllerOutput PidAdrcController::Update(const Params& p, const State& s, cons
     eso.StepErrorDiv(diff(eso.z1 - y[i]), u_prev_[i], a.eso, h, fd[0].Get(a.eso.alpha1, dl),
                      fd[1].Get(a.eso.alpha2, dl));                // Eq. 6, last applied u
     const double e1 = diff(td.v1 - eso.z1), e2 = td.v2 - eso.z2;  // Eq. 8
-    const double u0 = NlsefDiv(e1, e2, a.k1, a.k2, a.alpha3, a.alpha4, dl, fd[2].Get(a.alpha3, dl),
-                               fd[3].Get(a.alpha4, dl));
+    const double dc = a.delta_c;                                  // the NLSEF's own linear zone
+    const double u0 = NlsefDiv(e1, e2, a.k1, a.k2, a.alpha3, a.alpha4, dc, fd[2].Get(a.alpha3, dc),
+                               fd[3].Get(a.alpha4, dc));
     // Han's law (u0 - z3) / b0 by default; Eq. 8 as printed, u0 - z3 / b0, on request.
     const double ui = p.adrc_printed_law != 0 ? u0 - eso.z3 / a.eso.b0 : (u0 - eso.z3) / a.eso.b0;
     u[i] = Finite(ui);
@@ -244,8 +245,11 @@ ControllerOutput CascadedPidController::Update(const Params& p, const State& s,
   const double e[3] = {out.roll_ref - s.roll, out.pitch_ref - s.pitch, WrapPi(out.yaw_ref - s.yaw)};
   const double rate[3] = {s.p, s.q, s.r};
   double u[3];
-  for (int i = 0; i < 3; ++i)
-    u[i] = Finite(att_[i].Update(p.att_pid[i].gains, e[i], -rate[i], h, 1e9));
+  for (int i = 0; i < 3; ++i) {
+    const AttPidAxisParams& a = p.att_pid[i];
+    u[i] =
+        Finite(std::clamp(att_[i].Update(a.gains, e[i], -rate[i], h, a.u_max), -a.u_max, a.u_max));
+  }
   out.u.u2 = u[0];
   out.u.u3 = u[1];
   out.u.u4 = u[2];

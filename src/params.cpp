@@ -42,8 +42,9 @@ void AddAdrcAxis(std::vector<ParamInfo>& v) {
       QL_REF(adrc[I].eso.alpha1));
   Add(v, k + "alpha2", g, "alpha2 (ESO)", "", 0.01, 1, 0.01, 0.25, "fal exponent of the z3 update.",
       QL_REF(adrc[I].eso.alpha2));
-  Add(v, k + "delta", g, "delta (fal)", "rad", 0, 1, 0.001, 0.01,
-      "Linear zone of fal (Eq. 7), used by the ESO and the NLSEF (not given in the paper).",
+  Add(v, k + "delta", g, "delta (ESO fal)", "rad", 0, 1, 0.001, 0.01,
+      "Linear zone of the ESO's fal (Eq. 6-7; not given in the paper). Moves only the ESO: the "
+      "NLSEF has its own, delta_c.",
       QL_REF(adrc[I].eso.delta));
   Add(v, k + "b0", g, "b0", "", 0.05, 20, 0.01, 2,
       "Input gain the ESO assumes (paper: 2; the true gain of Eq. 1 is 1).",
@@ -55,8 +56,13 @@ void AddAdrcAxis(std::vector<ParamInfo>& v) {
   Add(v, k + "alpha3", g, "alpha3 (NLSEF)", "", 0.01, 2, 0.01, 0.75,
       "fal exponent on the angle error (not given in the paper).", QL_REF(adrc[I].alpha3));
   Add(v, k + "alpha4", g, "alpha4 (NLSEF)", "", 0.01, 2, 0.01, 1.0,
-      "fal exponent on the rate error (not given in the paper; > 1 limit-cycles, docs/model.md).",
+      "fal exponent on the rate error (not given in the paper; > 1 limit-cycles at delta_c = "
+      "0.01, docs/model.md).",
       QL_REF(adrc[I].alpha4));
+  Add(v, k + "delta_c", g, "delta_c (NLSEF fal)", "", 0, 1, 0.001, 0.01,
+      "Linear zone of the NLSEF's fal (Eq. 8; not given in the paper), separate from the ESO's "
+      "delta as in Han's formulation; in the unit of each error (rad, rad/s).",
+      QL_REF(adrc[I].delta_c));
 }
 
 template <int I>
@@ -81,6 +87,13 @@ void AddAttPidAxis(std::vector<ParamInfo>& v) {
       QL_REF(att_pid[I].gains.kd));
   Add(v, k + "i_limit", g, "integral limit", "rad/s^2", 0, 100, 0.1, 2,
       "Clamp on the integral term (anti-windup).", QL_REF(att_pid[I].gains.i_limit));
+  Add(v, k + "i_zone", g, "integral zone", "rad", 0.001, 10, 0.001, 0.1,
+      "Integral separation: the integrator only runs while |error| < this (anti-windup).",
+      QL_REF(att_pid[I].gains.i_zone));
+  Add(v, k + "u_max", g, "output limit", "rad/s^2", 0.1, 10000, 0.1, 100,
+      "Clamp on the output; the integrator freezes while the output is saturated in the "
+      "direction of the error (conditional integration).",
+      QL_REF(att_pid[I].u_max));
 }
 
 std::vector<ParamInfo> Build() {
@@ -153,7 +166,9 @@ std::vector<ParamInfo> Build() {
         "Integral separation: the integrator only runs while |error| < this (anti-windup).", iz[i]);
   }
   Add(v, "pid.tilt_max", "Position PID", "tilt limit", "rad", 0.05, 1.2, 0.01, 0.5236,
-      "Clamp on the desired roll and pitch (30 deg).", QL_REF(pid.tilt_max));
+      "Clamp on the desired roll and pitch the outer loop asks for (30 deg): it clamps the "
+      "reference, not the vehicle's tilt, which may overshoot it.",
+      QL_REF(pid.tilt_max));
   Add(v, "pid.u1_max", "Position PID", "U1 limit", "m/s^2", 10, 100, 0.5, 30,
       "Clamp on the collective thrust per mass (also used by the SMC).", QL_REF(pid.u1_max));
 
@@ -200,7 +215,8 @@ std::vector<ParamInfo> Build() {
   Add(v, "metrics.band", "Metrics", "settling band", "", 0.001, 0.2, 0.001, 0.02,
       "Settling band as a fraction of the step (2 %).", QL_REF(metrics.band));
   Add(v, "metrics.recovery_tol", "Metrics", "recovery band", "SI", 0.0001, 1, 0.0001, 0.0175,
-      "Absolute band (rad or m) for the recovery time after a disturbance (1 deg).",
+      "Absolute band (rad or m) for the recovery time after a disturbance: 0.0175 rad (1.003 "
+      "deg, not exactly 1 deg) or 1.75 cm.",
       QL_REF(metrics.recovery_tol));
   return v;
 }

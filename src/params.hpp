@@ -37,6 +37,7 @@ struct AdrcAxisParams {
   EsoGains eso{};   // beta1..3, alpha1, alpha2, delta, b0
   double k1{6}, k2{8};
   double alpha3{0.75}, alpha4{1.0};
+  double delta_c{0.01};  // linear zone of the NLSEF's fal (Han: distinct from the ESO's delta)
 };
 
 /// Sliding-mode controller, paper Eq. 16 (after Xu & Ozguner 2006).
@@ -55,8 +56,11 @@ struct LadrcAxisParams {
 };
 
 /// Attitude PID of the cascaded-PID baseline (derivative on the measured rate).
+/// Anti-windup as in the position loop: integral clamp (i_limit), integral separation (i_zone)
+/// and conditional integration against the output limit u_max, which also clamps the output.
 struct AttPidAxisParams {
-  PidGains gains{36, 2, 12, 2};
+  PidGains gains{36, 2, 12, 2, 0.1};
+  double u_max{100};  // output limit (rad/s^2)
 };
 
 struct MetricsParams {
