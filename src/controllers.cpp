@@ -312,6 +312,10 @@ void AnyController::Reset(const Params& p, const State& s) {
   std::visit([&](auto& c) { c.Reset(p, s); }, impl_);
 }
 
+void AnyController::Applied(const Input& u) {
+  std::visit([&](auto& c) { c.Applied(u); }, impl_);
+}
+
 ControllerOutput AnyController::Update(const Params& p, const State& s, const AttitudeTrig& tr,
                                        const Reference& ref, double h) {
   return std::visit([&](auto& c) { return c.Update(p, s, tr, ref, h); }, impl_);

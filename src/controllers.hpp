@@ -90,6 +90,9 @@ class PidAdrcController {
   /// The same with tr = TrigOf(s) already computed (shared with the plant's first RK4 stage).
   ControllerOutput Update(const Params& p, const State& s, const AttitudeTrig& tr,
                           const Reference& ref, double h);
+  /// The input the plant actually received for the last Update (after the actuator limits):
+  /// the ESO's model y'' = z3 + b0 u must see that u, or z3 absorbs the saturation.
+  void Applied(const Input& u) { u_prev_ = {u.u2, u.u3, u.u4}; }
 
  private:
   PositionLoop outer_;
@@ -111,6 +114,7 @@ class SmcController {
   /// The same with tr = TrigOf(s) already computed (shared with the plant's first RK4 stage).
   ControllerOutput Update(const Params& p, const State& s, const AttitudeTrig& tr,
                           const Reference& ref, double h);
+  void Applied(const Input&) {}  // no observer: nothing to feed
 };
 
 /// Baseline: the same position loop, PID on attitude.
@@ -123,6 +127,7 @@ class CascadedPidController {
   /// The same with tr = TrigOf(s) already computed (shared with the plant's first RK4 stage).
   ControllerOutput Update(const Params& p, const State& s, const AttitudeTrig& tr,
                           const Reference& ref, double h);
+  void Applied(const Input&) {}  // no observer: nothing to feed
 
  private:
   PositionLoop outer_;
@@ -139,11 +144,13 @@ class LadrcController {
   /// The same with tr = TrigOf(s) already computed (shared with the plant's first RK4 stage).
   ControllerOutput Update(const Params& p, const State& s, const AttitudeTrig& tr,
                           const Reference& ref, double h);
+  /// The input the plant actually received (after the actuator limits), fed to the ESO.
+  void Applied(const Input& u) { u_prev_ = {u.u2, u.u3, u.u4}; }
 
  private:
   PositionLoop outer_;
   std::array<LinearEso, 3> eso_{};
-  std::array<double, 3> u_prev_{};
+  std::array<double, 3> u_prev_{};  // input applied during the last step, fed to the ESO
 };
 
 /// A controller of any kind, dispatched without virtual calls.
@@ -158,6 +165,9 @@ class AnyController {
   /// The same with tr = TrigOf(s) already computed (shared with the plant's first RK4 stage).
   ControllerOutput Update(const Params& p, const State& s, const AttitudeTrig& tr,
                           const Reference& ref, double h);
+  /// Tells the controller what the plant received for the last Update once the actuator
+  /// limits (ApplyActuatorLimits) are applied; observers are fed that input, not the command.
+  void Applied(const Input& u);
 
  private:
   ControllerKind kind_;

@@ -167,6 +167,7 @@ bool Simulation::Step() {
     const AttitudeTrig tr = TrigOf(v.state);
     v.out = v.controller.Update(params_, v.state, tr, ref, h);
     v.out.u = ApplyActuatorLimits(pp, v.out.u);
+    v.controller.Applied(v.out.u);  // the ESO sees what the plant gets, not the command
     const State k1 = Derivative(pp, v.state, tr, v.out.u, d);
     const double ua[3] = {v.out.u.u2, v.out.u.u3, v.out.u.u4};
     const double acc[3] = {k1.p, k1.q, k1.r};
