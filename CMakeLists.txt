@@ -46,6 +46,15 @@ add_library(quadlab_core STATIC ${QUADLAB_CORE_SOURCES})
 target_include_directories(quadlab_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(quadlab_core PUBLIC Eigen3::Eigen)
 
+# The hand-written C baseline of the PID/ADRC step (issue 6): plain C, -O2, no quadlab code.
+# Used by the benchmarks and by the baseline-equivalence tests in core_tests, which must run
+# with or without Google Benchmark (QUADLAB_BENCH=OFF in the sanitizer builds).
+add_library(quadlab_baseline_c STATIC ${CMAKE_SOURCE_DIR}/bench/baseline_c.c)
+target_include_directories(quadlab_baseline_c PUBLIC ${CMAKE_SOURCE_DIR}/bench)
+target_compile_options(quadlab_baseline_c PRIVATE -O2)
+set_target_properties(quadlab_baseline_c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
+target_link_libraries(quadlab_baseline_c PUBLIC m)
+
 # --- server, JSON codec, CLI -------------------------------------------------
 file(GLOB QUADLAB_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.cpp)
 list(REMOVE_ITEM QUADLAB_SERVER_SOURCES ${CMAKE_SOURCE_DIR}/server/main.cpp)

@@ -1,10 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Core tests: tests/core/*.cpp, no server, no sockets.
+# Core tests: tests/core/*.cpp, no server, no sockets (with the C baseline of bench/baseline_c.c
+# for the baseline-equivalence tests).
 file(GLOB CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
 add_executable(core_tests ${CORE_TEST_SOURCES})
-target_link_libraries(core_tests PRIVATE quadlab_core GTest::gtest_main)
+target_link_libraries(core_tests PRIVATE quadlab_core quadlab_baseline_c GTest::gtest_main)
 gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)
 
 # Server tests: tests/server/*.cpp, in-process server on a free port.

@@ -278,12 +278,40 @@ TEST(ReferenceTrajectoryTest, PathDerivativesAreConsistent) {
   }
 }
 
+/// Final position error allowed per scenario and controller, each with its reason. Measured
+/// (`RunBatch` over the scenario's duration, sample period 0.1 s), in m:
+///   setpoint-step  pid-adrc 0.046, smc 0.000, pid 0.044, ladrc 0.043
+///   circle         pid-adrc 0.006, smc 0.006, pid 0.038, ladrc 0.039
+///   figure-eight   pid-adrc 0.009, smc 0.006, pid 0.049, ladrc 0.043
+///   paper-4.2      pid-adrc 0.017, smc 0.215, pid 0.369, ladrc 0.027
+///   gusty-hover    pid-adrc 0.49,  smc 0.92,  pid 0.64,  ladrc 0.58
+/// A controller that loses its defining term ends 0.3-0.7 m off in the deterministic ones.
+double FinalErrorTolerance(const std::string& scenario, ControllerKind k, double kp) {
+  const bool outer_pid_lag = k == ControllerKind::kPid || k == ControllerKind::kLadrc;
+  if (scenario == "setpoint-step")
+    return 0.06;  // 1 m steps on x, y, z, 15 s: the last 2-5 % of the x and y steps remain
+  if (scenario == "circle" || scenario == "figure-eight")
+    // Paths tracked with feed-forward: the ADRC and SMC attitude loops keep up within 1 cm;
+    // the PID and LADRC attitude loops lag by a few cm.
+    return outer_pid_lag ? 0.07 : 0.02;
+  if (scenario == "paper-4.2") {
+    // The unit step on the attitude channels at 10 s: the ESOs (pid-adrc, ladrc) estimate and
+    // cancel it; the SMC (no estimate of it) holds it with a position offset; the cascaded PID
+    // rejects it only through its slow attitude integral (ki = 2), the largest offset at 20 s.
+    if (k == ControllerKind::kSmc) return 0.3;
+    if (k == ControllerKind::kPid) return 0.5;
+    return 0.05;
+  }
+  // gusty-hover: the Dryden wind (rms 0.5 m/s^2 per axis, tau = 2 s, slow next to the position
+  // loop) deflects the vehicle quasi-statically by a / kp; at a 2-sigma gust on both axes that
+  // is sqrt(2) * 2 * 0.5 / kp (2.4 m), for every controller (the SMC's surfaces are stiffer
+  // but it has no integral action).
+  return std::sqrt(2.0) * 2 * 0.5 / kp;
+}
+
 TEST(ScenarioTest, EveryPresetFliesWithEveryController) {
-  // No preset may make a controller diverge, and every vehicle ends near its reference: within
-  // 0.5 m where the disturbances are deterministic (the circle and figure-eight are tracked with
-  // some lag). In gusty-hover the Dryden wind (rms 0.5 m/s^2 per axis, tau = 2 s, slow next to
-  // the position loop) deflects the vehicle quasi-statically by a / kp; at a 2-sigma gust on
-  // both axes that is sqrt(2) * 2 * 0.5 / kp.
+  // No preset may make a controller diverge, and every vehicle ends near its reference, within
+  // a tolerance per scenario and controller (FinalErrorTolerance).
   for (const Scenario& sc : Scenarios()) {
     if (sc.id == "paper-4.1") continue;  // covered above
     SimConfig cfg;
@@ -294,10 +322,10 @@ TEST(ScenarioTest, EveryPresetFliesWithEveryController) {
     const auto out = RunBatch(sim, sc.duration);
     ASSERT_FALSE(sim.diverged()) << sc.id << ": " << sim.divergence_reason();
     const double kp = std::min(sim.params().pid.x.kp, sim.params().pid.y.kp);
-    const double tol = sc.id == "gusty-hover" ? std::sqrt(2.0) * 2 * 0.5 / kp : 0.5;
     for (const auto& v : out) {
       const Sample& e = v.samples.back();
-      EXPECT_LT(std::hypot(e.s.x - e.x_ref, e.s.y - e.y_ref, e.s.z - e.z_ref), tol)
+      EXPECT_LT(std::hypot(e.s.x - e.x_ref, e.s.y - e.y_ref, e.s.z - e.z_ref),
+                FinalErrorTolerance(sc.id, v.kind, kp))
           << sc.id << " " << ControllerId(v.kind);
     }
   }
