@@ -14,6 +14,8 @@
 
 namespace quadlab {
 
+struct ControllerStateAccess;  // src/controller_state.cpp: the internal states as a vector
+
 /// Position and yaw reference with feed-forward derivatives (zero for a set-point).
 struct Reference {
   double x{0}, y{0}, z{0}, yaw{0};  // m, rad
@@ -59,6 +61,8 @@ struct Pid {
 /// Outer loop shared by pid-adrc, pid and ladrc: Eq. 11-13 plus the robust inverse for the
 /// desired roll and pitch (docs/model.md §3).
 class PositionLoop {
+  friend struct ControllerStateAccess;
+
  public:
   void Reset() {
     px_.Reset();
@@ -82,6 +86,8 @@ class PositionLoop {
 
 /// The paper's controller: PID position loop, ADRC (TD + ESO + NLSEF) per attitude axis.
 class PidAdrcController {
+  friend struct ControllerStateAccess;
+
  public:
   void Reset(const Params& p, const State& s);
   ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h) {
@@ -119,6 +125,8 @@ class SmcController {
 
 /// Baseline: the same position loop, PID on attitude.
 class CascadedPidController {
+  friend struct ControllerStateAccess;
+
  public:
   void Reset(const Params& p, const State& s);
   ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h) {
@@ -136,6 +144,8 @@ class CascadedPidController {
 
 /// Baseline: the same position loop, linear ADRC (Gao 2003) on attitude.
 class LadrcController {
+  friend struct ControllerStateAccess;
+
  public:
   void Reset(const Params& p, const State& s);
   ControllerOutput Update(const Params& p, const State& s, const Reference& ref, double h) {
@@ -155,6 +165,8 @@ class LadrcController {
 
 /// A controller of any kind, dispatched without virtual calls.
 class AnyController {
+  friend struct ControllerStateAccess;
+
  public:
   explicit AnyController(ControllerKind k);
   ControllerKind kind() const { return kind_; }
