@@ -92,16 +92,21 @@ double NarrowestZone(const Params& p, ControllerKind k, double h) {
   if (k == ControllerKind::kPidAdrc) {
     for (int i = 0; i < 3; ++i) {
       const AdrcAxisParams& a = p.adrc[i];
-      const double alphas[4] = {a.eso.alpha1, a.eso.alpha2, a.alpha3, a.alpha4};
-      if (!(a.eso.delta > 0)) {
-        for (double al : alphas)
-          if (al != 1.0)
-            throw AnalysisError("no_linearisation",
-                                std::string("adrc.") + kAxis[3 + i] +
-                                    ".delta = 0: fal(e) = |e|^alpha sign(e) with alpha < 1 has "
-                                    "no derivative at e = 0 (hover); give fal a linear zone");
-      } else {
-        zone = std::min(zone, a.eso.delta);
+      // The ESO's fal calls use delta (alpha1, alpha2), the NLSEF's delta_c (alpha3, alpha4).
+      const struct {
+        const char* key;
+        double delta, alpha_a, alpha_b;
+      } fals[2] = {{".delta", a.eso.delta, a.eso.alpha1, a.eso.alpha2},
+                   {".delta_c", a.delta_c, a.alpha3, a.alpha4}};
+      for (const auto& f : fals) {
+        if (f.delta > 0) {
+          zone = std::min(zone, f.delta);
+        } else if (f.alpha_a < 1.0 || f.alpha_b < 1.0) {
+          throw AnalysisError("no_linearisation",
+                              std::string("adrc.") + kAxis[3 + i] + f.key +
+                                  " = 0: fal(e) = |e|^alpha sign(e) with alpha < 1 has no "
+                                  "derivative at e = 0 (hover); give fal a linear zone");
+        }
       }
       const double h0 = std::max(a.h0, h);
       zone = std::min(zone, a.r * h0 * h0);  // fhan is linear for |x1 + h0 x2| <= r h0^2
@@ -537,8 +542,8 @@ std::vector<LinearZoneItem> LinearZones(const Params& p, ControllerKind k, doubl
       add(ax + ".td_fhan_a", e_td + 2 * h0 * c[1], dfh);
       add(ax + ".eso_fal", diff(c[2] - ang[i]), a.eso.delta);
       const AxisInternals& in = out.axis[i];
-      add(ax + ".nlsef_fal_e1", diff(in.td_x1 - in.eso_z1), a.eso.delta);
-      add(ax + ".nlsef_fal_e2", in.td_x2 - in.eso_z2, a.eso.delta);
+      add(ax + ".nlsef_fal_e1", diff(in.td_x1 - in.eso_z1), a.delta_c);
+      add(ax + ".nlsef_fal_e2", in.td_x2 - in.eso_z2, a.delta_c);
     }
   } else if (k == ControllerKind::kSmc) {
     add("smc.s_x", out.s_x, p.smc.boundary);
@@ -571,6 +576,8 @@ std::vector<LinearZoneItem> LinearZones(const Params& p, ControllerKind k, doubl
       if (g.ki > 0)
         add_clamp(std::string("att_pid.") + kAxis[3 + i] + ".i_limit", g.ki * op.controller[3 + i],
                   g.i_limit);
+      const double ua[3] = {out.u.u2, out.u.u3, out.u.u4};
+      add_clamp(std::string("att_pid.") + kAxis[3 + i] + ".u_max", ua[i], p.att_pid[i].u_max);
     }
   }
   // U1 inside (0, u1_max): the thrust clamp of Eq. 13.

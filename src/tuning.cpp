@@ -22,15 +22,16 @@ std::vector<std::pair<std::string, double>> BandwidthPatch(ControllerKind k, int
   if (k != ControllerKind::kPidAdrc)
     throw std::invalid_argument("tuning by bandwidth is for pid-adrc and ladrc");
   const AdrcAxisParams& g = p.adrc[axis];
-  const double d = g.eso.delta;
-  if (!(d > 0))
-    throw std::invalid_argument("adrc." + a + ".delta = 0: fal has no linear zone to match");
+  const double d = g.eso.delta, dc = g.delta_c;  // the ESO's and the NLSEF's linear zones
+  if (!(d > 0) || !(dc > 0))
+    throw std::invalid_argument(
+        "adrc." + a + ".delta and .delta_c must be > 0: fal needs a linear zone to match");
   const std::string k0 = "adrc." + a + ".";
   return {{k0 + "beta1", 3 * wo},
           {k0 + "beta2", 3 * wo * wo * std::pow(d, 1 - g.eso.alpha1)},
           {k0 + "beta3", wo * wo * wo * std::pow(d, 1 - g.eso.alpha2)},
-          {k0 + "k1", wc * wc * std::pow(d, 1 - g.alpha3)},
-          {k0 + "k2", 2 * wc * std::pow(d, 1 - g.alpha4)},
+          {k0 + "k1", wc * wc * std::pow(dc, 1 - g.alpha3)},
+          {k0 + "k2", 2 * wc * std::pow(dc, 1 - g.alpha4)},
           {k0 + "b0", b0}};
 }
 
@@ -40,8 +41,8 @@ Bandwidths CurrentBandwidths(ControllerKind k, int axis, const Params& p) {
   if (k != ControllerKind::kPidAdrc)
     throw std::invalid_argument("tuning by bandwidth is for pid-adrc and ladrc");
   const AdrcAxisParams& g = p.adrc[axis];
-  const double d = g.eso.delta > 0 ? g.eso.delta : 1.0;
-  return {g.eso.beta1 / 3, g.k2 / (2 * std::pow(d, 1 - g.alpha4)), g.eso.b0};
+  const double dc = g.delta_c > 0 ? g.delta_c : 1.0;
+  return {g.eso.beta1 / 3, g.k2 / (2 * std::pow(dc, 1 - g.alpha4)), g.eso.b0};
 }
 
 }  // namespace quadlab

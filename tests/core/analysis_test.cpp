@@ -247,6 +247,7 @@ TEST(AnalysisTest, BandwidthTunedNonlinearAdrcHasTheLadrcPolesInItsLinearZone) {
   for (auto [wo, wc] : {std::pair{30.0, 6.0}, {60.0, 12.0}}) {
     Params p = ZeroDrag();
     p.ladrc[0] = {wo, wc, 1.0};
+    p.adrc[0].delta_c = 0.05;  // the NLSEF's zone differs from the ESO's (delta = 0.01)
     ASSERT_TRUE(
         ApplyParamPatch(p, BandwidthPatch(ControllerKind::kPidAdrc, 0, p, wo, wc, 1.0)).empty());
     const Bandwidths bw = CurrentBandwidths(ControllerKind::kPidAdrc, 0, p);
