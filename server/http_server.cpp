@@ -2,11 +2,16 @@
 #include "http_server.hpp"
 
 #include <httplib.h>
+#include <netdb.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <regex>
 #include <thread>
@@ -62,6 +67,37 @@ std::string_view DefaultCode(int status) {
   }
 }
 
+/// Why binding host:port fails (httplib only says that it did): the same bind, done here with
+/// the same options, and its errno as text ("address already in use").
+std::string BindError(const std::string& host, int port) {
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+  addrinfo* res = nullptr;
+  if (const int rc = ::getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &res))
+    return ::gai_strerror(rc);
+  std::string why = "unknown error";
+  for (addrinfo* a = res; a; a = a->ai_next) {
+    const int fd = ::socket(a->ai_family, a->ai_socktype, a->ai_protocol);
+    if (fd < 0) {
+      why = std::strerror(errno);
+      continue;
+    }
+    int yes = 1;
+    ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    const bool ok = ::bind(fd, a->ai_addr, a->ai_addrlen) == 0;
+    const int err = errno;
+    ::close(fd);
+    if (ok) continue;  // free again by now: a race with another process
+    why = std::strerror(err);
+    break;
+  }
+  ::freeaddrinfo(res);
+  for (auto& c : why) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return why;
+}
+
 }  // namespace
 
 struct HttpServer::Impl {
@@ -102,7 +138,10 @@ bool HttpServer::HostAllowed(const std::string& host_header, const ServerOptions
     port_text = host.substr(colon + 1);
     host = host.substr(0, colon);
   }
-  if (!port_text.empty() && port_text != std::to_string(port)) return false;
+  // The effective port must be this server's exactly: a Host (or Origin) without a port means
+  // http's default, 80. Browsers leave ":80" out of a port-80 page's origin, so accepting a
+  // port-less "localhost" let any page on port 80 of this machine pass (issue 12, item 3).
+  if (port_text.empty() ? port != 80 : port_text != std::to_string(port)) return false;
   if (host == "localhost" || host == "127.0.0.1" || host == "[::1]") return true;
   const std::string bind = Lower(opt.bind);
   if (host == bind || host == "[" + bind + "]") return true;
@@ -203,8 +242,14 @@ void HttpServer::Impl::Setup() {
   // overflowed it, the kernel dropped handshakes and clients waited 1, 3, 7 s... for their
   // SYN retries. Keep httplib's socket options, remember the socket, and listen() again with
   // a larger backlog once bound (Start(); Linux updates the backlog of a listening socket).
+  //
+  // httplib's default_socket_options set SO_REUSEPORT on Linux: a second `quadlab serve` on the
+  // same port then bound silently and the kernel split the connections between the two
+  // servers (issue 12, item 9). SO_REUSEADDR only: fast restarts (TIME_WAIT) still work, a
+  // port in use fails to bind.
   svr.set_socket_options([this](socket_t sock) {
-    httplib::default_socket_options(sock);
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
     listen_fd = sock;
   });
 
@@ -215,7 +260,19 @@ void HttpServer::Impl::Setup() {
     // for a server that only talks over loopback. httplib decides from this request header
     // after routing; the Request it passes here is a non-const object (Server::process_request
     // owns it), so erasing the header is well defined.
-    const_cast<httplib::Request&>(req).headers.erase("Accept-Encoding");
+    auto& mreq = const_cast<httplib::Request&>(req);
+    mreq.headers.erase("Accept-Encoding");
+    // Range (issue 12, item 1): httplib applies it to every answer and builds a multi-range
+    // answer in memory, one copy of the body per range: 40 "0-" ranges on a history answer
+    // took 435 MB. API answers ignore Range (a full 200, no Content-Range; RFC 9110 allows
+    // ignoring it); static files honour a single range and ignore several. Cleared here,
+    // before any answer is made (httplib reads req.ranges only when it writes the answer).
+    // (The file handler answers 206 whenever a Range header is present: it goes too.)
+    if (req.ranges.size() > 1 || req.path.rfind("/api", 0) == 0 ||
+        (req.method != "GET" && req.method != "HEAD")) {
+      mreq.ranges.clear();
+      mreq.headers.erase("Range");
+    }
     if (!HttpServer::HostAllowed(req.get_header_value("Host"), opt, port)) {
       SendError(res, MakeError(421, "misdirected_request",
                                "the Host header does not name this server (DNS rebinding "
@@ -302,6 +359,9 @@ void HttpServer::Impl::Setup() {
   svr.set_error_handler(httplib::Server::HandlerWithResponse(
       [this](const httplib::Request& req, httplib::Response& res) {
         using HR = httplib::Server::HandlerResponse;
+        // An error answer is whole: httplib applies Range after this handler (a 404 of a
+        // static path with a Range header was a slice of the JSON error).
+        const_cast<httplib::Request&>(req).ranges.clear();
         if (!res.body.empty()) return HR::Unhandled;  // our handlers' JSON errors
         if (res.status == 404) {
           std::vector<std::string> allow;
@@ -401,7 +461,8 @@ bool HttpServer::Start(std::string* error) {
   }
   if (d.port <= 0) {
     d.sessions.StopAll();
-    return fail("cannot bind " + d.opt.bind + ":" + std::to_string(d.opt.port));
+    return fail("cannot bind " + d.opt.bind + ":" + std::to_string(d.opt.port) + ": " +
+                BindError(d.opt.bind, d.opt.port));
   }
   if (d.listen_fd >= 0) ::listen(d.listen_fd, SOMAXCONN);  // see Setup(): backlog 5 -> 4096
   d.listener = std::thread([&d] { d.svr.listen_after_bind(); });
