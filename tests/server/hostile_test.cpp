@@ -172,7 +172,12 @@ TEST_F(Hostile, OriginAndHostWithoutPortMeanPort80) {
   EXPECT_FALSE(HttpServer::HostAllowed("localhost:", opt, 8080));
   EXPECT_FALSE(HttpServer::OriginAllowed("http://localhost:08080", opt, 8080));
 
-  const std::string before = Send(Req("GET", "/api/sessions")).body;
+  auto ids = [&] {
+    std::vector<std::string> v;
+    for (const auto& s : Json::parse(Send(Req("GET", "/api/sessions")).body)) v.push_back(s["id"]);
+    return v;
+  };
+  const auto before = ids();
   for (const char* o : {"http://localhost", "http://127.0.0.1", "http://[::1]"}) {
     const RawResponse r = Send(Req("POST", "/api/sessions", std::string("Origin: ") + o + "\r\n",
                                    R"({"realtime":false})"));
@@ -183,7 +188,7 @@ TEST_F(Hostile, OriginAndHostWithoutPortMeanPort80) {
                                "\r\nConnection: close\r\n\r\n");
     EXPECT_EQ(r.status, 421) << h << " " << r.raw.substr(0, 300);
   }
-  EXPECT_EQ(Send(Req("GET", "/api/sessions")).body, before);
+  EXPECT_EQ(ids(), before);
 }
 
 }  // namespace
