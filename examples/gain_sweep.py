@@ -1,17 +1,28 @@
 #!/usr/bin/env python3
 """Gain sweep through QuadLab's batch API (Python standard library only).
 
-Runs one POST /api/simulate per gain value and prints the settling time and overshoot of an
-axis per gain: the scripted-test use of the server.
+Runs one POST /api/simulate per gain value and prints, per gain and controller, the step
+metrics of an axis (settling time, overshoot, rise time), its IAE, and the disturbance metrics
+(peak deviation and recovery time after the last disturbance onset): the scripted-test use of
+the server.
 
     quadlab serve &                        # or any running server
     python3 examples/gain_sweep.py                          # pid.z.kp on z, paper-4.1
     python3 examples/gain_sweep.py --param adrc.roll.beta1 --values 10,30,90 --axis roll \\
         --scenario paper-4.2 --controllers pid-adrc,smc
+    python3 examples/gain_sweep.py --url http://127.0.0.1:9000 ...   # another server
+
+--url is the server's base URL (default http://127.0.0.1:8080, what `quadlab serve` uses).
+
+Roll and pitch have no set-point step of their own: their references come from the position
+loop and start at 0, so settling time, overshoot and rise time are "-" (not applicable) for them
+in hover scenarios. What a sweep of an attitude gain changes shows in IAE and, in paper-4.2
+(unit steps on the attitude channels at t = 10 s), in the peak deviation and recovery time.
 """
 
 import argparse
 import json
+import math
 import sys
 import urllib.error
 import urllib.request
@@ -40,7 +51,8 @@ def fmt(v, unit=""):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--url", default="http://127.0.0.1:8080")
+    ap.add_argument("--url", default="http://127.0.0.1:8080",
+                    help="base URL of the QuadLab server (default %(default)s)")
     ap.add_argument("--param", default="pid.z.kp", help="parameter key to sweep")
     ap.add_argument("--values", default="1,2,4,8", help="comma-separated values")
     ap.add_argument("--axis", default="z", choices=["x", "y", "z", "roll", "pitch", "yaw"])
@@ -54,8 +66,10 @@ def main():
     controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
     print(f"{args.scenario}: sweep {args.param}, metrics of axis {args.axis}, "
           f"{args.duration:g} s each")
+    ang = args.axis in ("roll", "pitch", "yaw")
+    dev = "peak [deg]" if ang else "peak [m]"
     print(f"{'value':>10} {'controller':>10} {'settling [s]':>13} {'overshoot [%]':>14} "
-          f"{'rise [s]':>9} {'IAE':>9}  status")
+          f"{'rise [s]':>9} {'IAE':>9} {dev:>11} {'recovery [s]':>13}  status")
     for v in values:
         result = simulate(args.url, {
             "scenario": args.scenario,
@@ -67,8 +81,12 @@ def main():
         })
         for veh in result["vehicles"]:
             m = veh["metrics"][args.axis]
+            peak = m.get("peak_deviation")
+            if peak is not None and ang:
+                peak = math.degrees(peak)
             print(f"{v:>10g} {veh['controller']:>10} {fmt(m['settling_time']):>13} "
-                  f"{fmt(m['overshoot']):>14} {fmt(m['rise_time']):>9} {fmt(m['iae']):>9}  "
+                  f"{fmt(m['overshoot']):>14} {fmt(m['rise_time']):>9} {fmt(m['iae']):>9} "
+                  f"{fmt(peak):>11} {fmt(m.get('recovery_time')):>13}  "
                   f"{result['status']}{'' if result['reason'] is None else ': ' + result['reason']}")
 
 

@@ -1,6 +1,9 @@
 #include "api.hpp"
 
 #include <charconv>
+#include <chrono>
+#include <cstdio>
+#include <random>
 #include <stdexcept>
 
 #include "sweep_runner.hpp"
@@ -100,7 +103,25 @@ Result<Json> RunSimulateSweep(const SimulateSpec& spec, unsigned threads) {
   }
 }
 
-Api::Api(SessionManager& sessions, ApiOptions opt) : sessions_(sessions), opt_(std::move(opt)) {
+namespace {
+/// 16 hex digits from the OS's random source and the clock (a server restart gives a new one).
+std::string NewInstanceId() {
+  std::random_device rd;
+  const auto now =
+      static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count());
+  const std::uint64_t v = (static_cast<std::uint64_t>(rd()) << 32 ^ rd()) ^ now;
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+ApiOptions WithInstance(ApiOptions o) {
+  if (o.instance.empty()) o.instance = NewInstanceId();
+  return o;
+}
+}  // namespace
+
+Api::Api(SessionManager& sessions, ApiOptions opt)
+    : sessions_(sessions), opt_(WithInstance(std::move(opt))) {
   BuildRoutes();
   openapi_ = BuildOpenApi(routes_, opt_.version).dump(2);
 }
@@ -134,11 +155,16 @@ void Api::BuildRoutes() {
     r.method = "GET", r.path = "/api/health", r.pattern = "/api/health";
     r.operation_id = "health", r.summary = "Liveness and version";
     r.response_schema = "Health";
-    r.handler = [this](const ApiRequest&) {
-      return JsonResponse(200, Json{{"status", "ok"},
-                                    {"version", opt_.version},
-                                    {"sessions", sessions_.List().size()},
-                                    {"streams", open_streams.load()}});
+    r.handler = [this, lim](const ApiRequest&) {
+      return JsonResponse(
+          200,
+          Json{{"status", "ok"},
+               {"version", opt_.version},
+               {"instance", opt_.instance},
+               {"sessions", sessions_.List().size()},
+               {"streams", open_streams.load()},
+               {"limits",
+                {{"time_scale", {{"min", lim.min_time_scale}, {"max", lim.max_time_scale}}}}}});
     };
     add(std::move(r));
   }

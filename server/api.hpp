@@ -56,6 +56,9 @@ struct ApiOptions {
   std::size_t max_concurrent_batches{2};  // POST /api/simulate running at once
   std::string version{"0.0.0"};
   std::size_t max_streams{128};
+  /// Identifies this server process in GET /api/health; a page that sees a new one after a
+  /// reconnect knows the server restarted. Empty: a random one is made at start.
+  std::string instance;
 };
 
 class Api {

@@ -422,10 +422,18 @@ Json DisturbancesToJson(const Simulation& sim) {
   for (const auto& d : sim.disturbances().items()) {
     Json j = DisturbanceSpecToJson(d.spec);
     j["id"] = d.id;
-    const double end = d.spec.start + d.spec.duration;
-    const bool active = t >= d.spec.start && t < end;
+    // An impulse acts in the one step that contains its start: finished right after it.
+    const bool one_shot = d.spec.kind == DisturbanceKind::kImpulse;
+    const double end = one_shot ? d.spec.start : d.spec.start + d.spec.duration;
+    const char* state = t < d.spec.start ? "scheduled"
+                        : one_shot       ? (t > d.spec.start ? "finished" : "active")
+                        : t < end        ? "active"
+                                         : "finished";
+    const bool active = std::string_view(state) == "active";
     j["active"] = active;
-    j["remaining"] = (active && std::isfinite(end)) ? Num(end - t) : Json(nullptr);
+    j["state"] = state;
+    j["end"] = std::isfinite(end) ? Num(end) : Json(nullptr);
+    j["remaining"] = (active && !one_shot && std::isfinite(end)) ? Num(end - t) : Json(nullptr);
     list.push_back(std::move(j));
   }
   return list;
@@ -521,6 +529,8 @@ Json ParamInfoToJson(const ParamInfo& info) {
               {"step", Num(info.step)},
               {"default", Num(info.def)},
               {"kind", std::string(ParamKindId(info.kind))},
+              {"slider", info.slider == ParamSlider::kLog ? "log" : "linear"},
+              {"slider_min", Num(info.slider_min)},
               {"doc", info.doc}};
 }
 
@@ -1002,8 +1012,9 @@ Result<ControlRequest> DecodeControl(std::string_view body, const DecodeLimits& 
   return Guard<ControlRequest>([&]() -> Result<ControlRequest> {
     using A = ControlRequest::Action;
     if (!j.is_object()) return BadType("the body", "a JSON object");
-    if (auto e =
-            CheckKeys(j, "", {"action", "steps", "time_scale", "scenario", "controllers", "seed"}))
+    if (auto e = CheckKeys(
+            j, "",
+            {"action", "steps", "time_scale", "scenario", "controllers", "seed", "if_unused"}))
       return *e;
     ControlRequest c;
     std::optional<std::string> action;
@@ -1059,6 +1070,14 @@ Result<ControlRequest> DecodeControl(std::string_view body, const DecodeLimits& 
     std::optional<std::uint64_t> seed;
     if (auto e = ReadUnsigned(j, "", "seed", 0, UINT64_MAX, seed)) return *e;
     c.seed = seed;
+    if (j.contains("if_unused")) {
+      if (c.action != A::kReset || c.time_scale)
+        return MakeError(422, "invalid", "if_unused is only valid with action \"reset\" alone",
+                         "if_unused");
+      std::optional<bool> b;
+      if (auto e = ReadBool(j, "", "if_unused", b)) return *e;
+      c.if_unused = b.value_or(false);
+    }
     return c;
   });
 }

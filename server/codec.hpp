@@ -229,6 +229,8 @@ struct ControlRequest {
   std::optional<std::string> scenario;
   std::optional<std::vector<ControllerKind>> controllers;
   std::optional<std::uint64_t> seed;
+  // reset only: do it only if nobody uses the session (Session::Control); answers "reset".
+  bool if_unused{false};
 };
 std::string_view ActionId(ControlRequest::Action a);
 Result<ControlRequest> DecodeControl(std::string_view body, const DecodeLimits& lim = {});

@@ -117,7 +117,8 @@ struct HttpServer::Impl {
   explicit Impl(ServerOptions o)
       : opt(std::move(o)),
         sessions(WithLimits(opt), opt.max_sessions),
-        api(sessions, ApiOptions{opt.max_concurrent_batches, QUADLAB_VERSION, opt.max_streams}) {}
+        api(sessions,
+            ApiOptions{opt.max_concurrent_batches, QUADLAB_VERSION, opt.max_streams, {}}) {}
 
   void Setup();
   void ServeEvents(const httplib::Request& req, httplib::Response& res);

@@ -81,8 +81,18 @@ Json Schemas() {
                   {"properties",
                    {{"status", {{"type", "string"}}},
                     {"version", {{"type", "string"}}},
+                    {"instance",
+                     {{"type", "string"},
+                      {"description",
+                       "Random id of this server process: changes when the server restarts "
+                       "(every session is then new)"}}},
                     {"sessions", {{"type", "integer"}}},
-                    {"streams", {{"type", "integer"}}}}}};
+                    {"streams", {{"type", "integer"}}},
+                    {"limits",
+                     {{"type", "object"},
+                      {"description",
+                       "request limits a client offers choices from, e.g. "
+                       "{\"time_scale\": {\"min\": 0.1, \"max\": 10}}"}}}}}};
   sc["Param"] = {{"type", "object"},
                  {"properties",
                   {{"key", {{"type", "string"}}},
@@ -95,6 +105,14 @@ Json Schemas() {
                    {"default", {{"type", "number"}}},
                    {"value", {{"type", "number"}}},
                    {"kind", StringEnum({"real", "integer", "bool"}, "value kind")},
+                   {"slider", StringEnum({"linear", "log"},
+                                         "how a slider maps its travel: log from slider_min "
+                                         "to max where the range spans 3+ decades")},
+                   {"slider_min",
+                    {{"type", "number"},
+                     {"description",
+                      "value at the slider's left end (log: > 0; smaller values "
+                      "are typed in)"}}},
                    {"doc", {{"type", "string"}}}}}};
   sc["ParamList"] = {{"type", "array"}, {"items", Ref("Param")}};
   sc["ParamPatch"] = ParamPatchSchema();
@@ -302,7 +320,13 @@ Json Schemas() {
          {{"type", "number"}, {"minimum", lim.min_time_scale}, {"maximum", lim.max_time_scale}}},
         {"scenario", scenario},
         {"controllers", controllers},
-        {"seed", {{"type", "integer"}, {"minimum", 0}}}}}};
+        {"seed", {{"type", "integer"}, {"minimum", 0}}},
+        {"if_unused",
+         {{"type", "boolean"},
+          {"description",
+           "reset only if nobody uses the session: never changed by a request, no other event "
+           "stream, no read in the last 10 s; the answer's \"reset\" says whether it did (the "
+           "page restarts an untouched default session this way)"}}}}}};
   sc["Status"] = {{"type", "object"},
                   {"properties",
                    {{"session", {{"type", "string"}}},
@@ -310,7 +334,8 @@ Json Schemas() {
                     {"reason", {{"type", "string"}, {"nullable", true}}},
                     {"t", {{"type", "number"}}},
                     {"time_scale", {{"type", "number"}}},
-                    {"seq", {{"type", "integer"}}}}}};
+                    {"seq", {{"type", "integer"}}},
+                    {"reset", {{"type", "boolean"}, {"description", "with if_unused only"}}}}}};
   Json columns = Json::object();
   for (const auto& c : SampleColumns())
     columns[c] = {{"type", "array"}, {"items", {{"type", "number"}, {"nullable", true}}}};

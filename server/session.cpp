@@ -123,7 +123,8 @@ Json SessionInfoToJson(const SessionInfo& s) {
               {"time_scale", Num(s.time_scale)},
               {"seed", s.seed},
               {"realtime", s.realtime},
-              {"streams", s.streams}};
+              {"streams", s.streams},
+              {"touched", s.touched}};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -326,6 +327,7 @@ SessionInfo Session::Info() const {
   s.seed = sim_->config().seed;
   s.realtime = realtime_;
   s.streams = streams.load();
+  s.touched = touched_;
   return s;
 }
 
@@ -336,11 +338,13 @@ double Session::Time() const {
 
 std::string Session::Snapshot() const {
   std::lock_guard lk(m_);
+  NoteReadLocked();
   return EncodeFrame(*sim_, MetaLocked(), {});
 }
 
 Json Session::ParamsJson() const {
   std::lock_guard lk(m_);
+  NoteReadLocked();
   return ParamsToJson(sim_->params());
 }
 
@@ -351,6 +355,7 @@ Result<Json> Session::PatchParams(const ParamPatchRequest& req) {
   for (const auto& [k, v] : req.values) {
     if (const ParamInfo* info = FindParam(k)) changed[k] = Num(GetParam(sim_->params(), *info));
   }
+  touched_ = true;
   PublishParamsLocked();
   WakeLocked();
   return Json{{"session", id_}, {"changed", std::move(changed)}};
@@ -366,12 +371,14 @@ Result<Json> Session::SetReference(const ReferencePatch& r) {
   traj.z = ref.z;
   traj.yaw = ref.yaw;
   sim_->SetReference(traj);
+  touched_ = true;
   WakeLocked();
   return Json{{"session", id_}, {"reference", ReferenceToJson(sim_->CurrentReference())}};
 }
 
 Json Session::DisturbancesJson() const {
   std::lock_guard lk(m_);
+  NoteReadLocked();
   return DisturbancesToJson(*sim_);
 }
 
@@ -383,6 +390,7 @@ Result<std::uint64_t> Session::AddDisturbance(const DisturbanceSpec& s) {
                          " disturbances per session; clear some first");
   }
   const std::uint64_t id = sim_->disturbances().Add(s);
+  touched_ = true;
   WakeLocked();
   return id;
 }
@@ -390,19 +398,40 @@ Result<std::uint64_t> Session::AddDisturbance(const DisturbanceSpec& s) {
 bool Session::RemoveDisturbance(std::uint64_t id) {
   std::lock_guard lk(m_);
   const bool ok = sim_->disturbances().Remove(id);
-  if (ok) WakeLocked();
+  if (ok) {
+    touched_ = true;
+    WakeLocked();
+  }
   return ok;
 }
 
 void Session::ClearDisturbances() {
   std::lock_guard lk(m_);
   sim_->disturbances().Clear();
+  touched_ = true;
   WakeLocked();
 }
 
 Result<Json> Session::Control(const ControlRequest& c) {
   using A = ControlRequest::Action;
   std::lock_guard lk(m_);
+  if (c.if_unused) {
+    // Only a session nobody uses: never changed by a request, no other stream than the
+    // caller's, no read for a while. Such a reset does not count as a change either.
+    const bool recent_read = last_read_ != std::chrono::steady_clock::time_point{} &&
+                             std::chrono::steady_clock::now() - last_read_ < kReadKeepsInUse;
+    const bool unused = !touched_ && streams.load() <= 1 && !recent_read;
+    if (unused) {
+      sim_->Reset();
+      ResetHistoryLocked();
+      if (!paused_) rtf_ = time_scale_;
+      WakeLocked();
+      PublishStatusLocked("reset");
+    }
+    Json st = StatusJsonLocked();
+    st["reset"] = unused;
+    return st;
+  }
   if ((c.action == A::kResume || c.action == A::kStep) && sim_->diverged()) {
     return MakeError(409, "conflict",
                      "session diverged (" + sim_->divergence_reason() + "); reset it first",
@@ -427,6 +456,7 @@ Result<Json> Session::Control(const ControlRequest& c) {
     ResetHistoryLocked();
     PublishParamsLocked();
   }
+  touched_ = true;  // every other accepted control request is a change
   if (c.time_scale) time_scale_ = *c.time_scale;
   switch (c.action) {
     case A::kPause:
@@ -463,6 +493,7 @@ Result<Json> Session::Control(const ControlRequest& c) {
 
 std::vector<SeriesResult> Session::History(double since, BatchMeta* meta) const {
   std::lock_guard lk(m_);
+  NoteReadLocked();
   std::vector<SeriesResult> out;
   const auto& vs = sim_->vehicles();
   for (std::size_t i = 0; i < vs.size() && i < history_.size(); ++i) {

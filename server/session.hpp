@@ -75,6 +75,7 @@ struct SessionInfo {
   std::uint64_t seed{1};
   bool realtime{true};
   std::size_t streams{0};
+  bool touched{false};  // changed by any request since the session was created
 };
 
 /// One live simulation. Every public method is thread-safe; commands are applied under the
@@ -114,6 +115,10 @@ class Session {
 
   std::atomic<std::size_t> streams{0};  // open SSE streams (bookkeeping for the list)
 
+  /// How long a read (params, disturbances, history, snapshot) counts as "in use" for a reset
+  /// with `if_unused`.
+  static constexpr std::chrono::seconds kReadKeepsInUse{10};
+
  private:
   void Run();
   // Everything below with m_ held.
@@ -150,6 +155,11 @@ class Session {
 
   bool stop_{false};
   std::thread thread_;
+
+  // Use, for `reset` with `if_unused` (a page restarting a default session nobody touched).
+  bool touched_{false};  // a successful change by any request since creation
+  mutable std::chrono::steady_clock::time_point last_read_{};  // the latest read request
+  void NoteReadLocked() const { last_read_ = std::chrono::steady_clock::now(); }
 };
 
 /// The sessions of one server, with their limits.

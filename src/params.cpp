@@ -1,5 +1,6 @@
 #include "params.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -218,6 +219,21 @@ std::vector<ParamInfo> Build() {
       "Absolute band (rad or m) for the recovery time after a disturbance: 0.0175 rad (1.003 "
       "deg, not exactly 1 deg) or 1.75 cm.",
       QL_REF(metrics.recovery_tol));
+
+  // Slider scale column: logarithmic where a linear slider would put the default in the
+  // bottom 2 % of its travel (max >= 50 x default, e.g. beta3 0..100000 around 1000), from
+  // slider_min = default^2 / max (on the step grid, at least min and one step) so that the
+  // default sits mid-travel; values below slider_min (0 included) are typed in. Else linear.
+  for (ParamInfo& p : v) {
+    const bool wide = p.kind == ParamKind::kReal && p.min >= 0 && p.def > 0 && p.max >= 50 * p.def;
+    if (wide) {
+      const double lo = std::round(p.def * p.def / p.max / p.step) * p.step;
+      p.slider = ParamSlider::kLog;
+      p.slider_min = std::max({p.min, p.step, lo});
+    } else {
+      p.slider_min = p.min;
+    }
+  }
   return v;
 }
 

@@ -82,6 +82,12 @@ struct Params {
 
 enum class ParamKind { kReal, kInteger, kBool };
 
+/// How a slider maps its travel onto a parameter's range. kLog: logarithmic from slider_min
+/// (> 0) to max, where a linear slider would put the default in the bottom 2 % of its travel
+/// (max >= 50 x default: beta3 0..100000 around 1000); slider_min = default^2 / max puts the
+/// default mid-travel, so it can be fine-tuned; values below slider_min are typed in.
+enum class ParamSlider { kLinear, kLog };
+
 /// One row of the parameter table.
 struct ParamInfo {
   std::string key;    // e.g. "adrc.roll.beta1"
@@ -92,6 +98,8 @@ struct ParamInfo {
   std::string doc;
   ParamKind kind;
   double& (*ref)(Params&);  // where the value lives
+  ParamSlider slider{ParamSlider::kLinear};
+  double slider_min{0};  // kLog: the value at the slider's left end (> 0); kLinear: min
 };
 
 /// The table, in display order (built once).

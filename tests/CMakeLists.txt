@@ -24,6 +24,12 @@ if(NODE_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.mjs)
                    --quadlab $<TARGET_FILE:quadlab> --web-root ${CMAKE_SOURCE_DIR}/web
                    --artifacts ${CMAKE_BINARY_DIR}/artifacts)
   set_tests_properties(browser PROPERTIES LABELS browser TIMEOUT 300)
+  # What got in a new user's way (issue 14): typed values, vehicles, layout, autoscale, offline.
+  add_test(NAME browser_ux
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/ux.mjs
+                   --quadlab $<TARGET_FILE:quadlab> --web-root ${CMAKE_SOURCE_DIR}/web
+                   --artifacts ${CMAKE_BINARY_DIR}/artifacts)
+  set_tests_properties(browser_ux PROPERTIES LABELS browser TIMEOUT 360)
 endif()
 
 # libFuzzer target over the request decoders (clang only): configure a separate build with

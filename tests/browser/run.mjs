@@ -355,7 +355,7 @@ await check('moving a slider changes the server\'s parameter', async () => {
     const v = t.find((p) => p.key === sliderKey).value;
     return v !== before ? { v } : null;
   }, 5000);
-  const shown = await q((k) => Number(document.querySelector(`#pane-gains .param[data-key="${k}"] input[type="number"]`).value), sliderKey);
+  const shown = await q((k) => Number(document.querySelector(`#pane-gains .param[data-key="${k}"] input.val`).value), sliderKey);
   const info = table.find((p) => p.key === sliderKey);
   const scale = info.unit === 'rad' || info.unit === 'rad/s' ? 180 / Math.PI : 1;
   assert(Math.abs(shown - after.v * scale) <= Math.abs(info.step * scale) + 1e-9,
@@ -369,7 +369,7 @@ await check('a change made elsewhere shows up through event: params', async () =
   const target = Number((info.default + (info.max - info.default) * 0.25).toFixed(6));
   await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [sliderKey]: target });
   await until('the page to show the scripted value', async () => {
-    const shown = await q((k) => Number(document.querySelector(`#pane-gains .param[data-key="${k}"] input[type="number"]`).value), sliderKey);
+    const shown = await q((k) => Number(document.querySelector(`#pane-gains .param[data-key="${k}"] input.val`).value), sliderKey);
     return Math.abs(shown - target) <= Math.max(Math.abs(info.step), 1e-9);
   }, 5000);
   // Reset the group from the page: back to the default on the server.
@@ -406,7 +406,7 @@ await check('the page reconnects after the server is killed and restarted on the
   const info = table.find((p) => p.key === sliderKey) || table[0];
   const odd = Number((info.default + (info.max - info.default) * 0.1).toFixed(6));
   await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [info.key]: odd });
-  const shownOdd = () => q((k) => Number(document.querySelector(`#pane-gains .param[data-key="${k}"] input[type="number"]`)?.value), info.key);
+  const shownOdd = () => q((k) => Number(document.querySelector(`#pane-gains .param[data-key="${k}"] input.val`)?.value), info.key);
   await until('the page to show the patched value', async () => Math.abs((await shownOdd()) - odd) <= Math.abs(info.step) + 1e-9, 5000);
 
   expectNetworkErrors = true;

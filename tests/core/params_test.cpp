@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -79,6 +80,32 @@ TEST(ParamTableTest, EveryRowWritesItsOwnField) {
           << table[i].key << " moved " << table[j].key;
     }
   }
+}
+
+TEST(ParamTableTest, SliderScaleColumn) {
+  // Log where a linear slider would put the default in the bottom 2 % (max >= 50 x default);
+  // the default then sits in the middle of the travel (20..90 %), so it can be tuned both ways.
+  int logs = 0;
+  for (const auto& p : ParamTable()) {
+    const bool wide = p.kind == ParamKind::kReal && p.min >= 0 && p.def > 0 && p.max >= 50 * p.def;
+    EXPECT_EQ(p.slider == ParamSlider::kLog, wide) << p.key;
+    if (p.slider == ParamSlider::kLog) {
+      ++logs;
+      EXPECT_GT(p.slider_min, 0) << p.key;
+      EXPECT_GE(p.slider_min, p.min) << p.key;
+      const double f = std::log(p.def / p.slider_min) / std::log(p.max / p.slider_min);
+      EXPECT_GT(f, 0.2) << p.key;
+      EXPECT_LT(f, 0.9) << p.key;
+    } else {
+      EXPECT_EQ(p.slider_min, p.min) << p.key;
+    }
+  }
+  EXPECT_GE(logs, 10);
+  EXPECT_EQ(FindParam("adrc.roll.beta3")->slider, ParamSlider::kLog);
+  EXPECT_EQ(FindParam("adrc.roll.beta3")->slider_min, 10);  // 1000^2 / 100000
+  EXPECT_EQ(FindParam("adrc.roll.beta2")->slider, ParamSlider::kLog);
+  EXPECT_EQ(FindParam("adrc.roll.alpha1")->slider, ParamSlider::kLinear);
+  EXPECT_EQ(FindParam("plant.g")->slider, ParamSlider::kLinear);
 }
 
 TEST(ApplyParamPatchTest, ValidPatchAppliesAll) {

@@ -100,6 +100,7 @@ class BadInputTest : public ::testing::Test {
       Json dist = Json::array();
       for (auto d : GetJson(base + "/disturbances")) {
         d.erase("active");
+        d.erase("state");
         d.erase("remaining");
         dist.push_back(d);
       }

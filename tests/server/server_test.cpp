@@ -13,6 +13,7 @@
 #include <sstream>
 #include <thread>
 
+#include "api.hpp"
 #include "http_server.hpp"
 
 namespace quadlab {
@@ -328,6 +329,99 @@ TEST_F(ServerTest, DisturbancesAddListDeleteClearAndLimit) {
   EXPECT_EQ(c->status, 200);
   EXPECT_EQ(GetJson(base).size(), 0u);
   Delete("/api/sessions/" + id);
+}
+
+TEST_F(ServerTest, HealthHasAnInstanceIdAndTheTimeScaleLimits) {
+  Json h = GetJson("/api/health");
+  ASSERT_TRUE(h["instance"].is_string());
+  EXPECT_EQ(h["instance"].get<std::string>().size(), 16u);
+  EXPECT_EQ(GetJson("/api/health")["instance"], h["instance"]);  // stable while it runs
+  EXPECT_EQ(h["limits"]["time_scale"]["min"], 0.1);
+  EXPECT_EQ(h["limits"]["time_scale"]["max"], 10);
+  // Another server process (here: another Api) has another id.
+  SessionManager sessions(SessionOptions{}, 2);
+  Api other(sessions, ApiOptions{});
+  ApiRequest q;
+  q.method = "GET";
+  q.path = "/api/health";
+  std::string other_id;
+  for (const auto& r : other.routes())
+    if (r.path == "/api/health") other_id = Json::parse(r.handler(q).body)["instance"];
+  EXPECT_EQ(other_id.size(), 16u);
+  EXPECT_NE(other_id, h["instance"]);
+}
+
+TEST_F(ServerTest, DisturbanceStateScheduledActiveFinishedAndImpulseIsOneShot) {
+  const std::string id = CreateSession(R"({"realtime":false})");
+  const std::string base = "/api/sessions/" + id;
+  ASSERT_EQ(Post(base + "/disturbances", R"({"kind":"impulse","channel":"roll","magnitude":0.5})")
+                ->status,
+            201);
+  ASSERT_EQ(
+      Post(base + "/disturbances", R"({"kind":"gust","channel":"x","start":0.05,"duration":0.1})")
+          ->status,
+      201);
+  ASSERT_EQ(Post(base + "/disturbances", R"({"kind":"step","channel":"yaw","start":1})")->status,
+            201);
+  auto by_kind = [&](const std::string& kind) {
+    for (const auto& d : GetJson(base + "/disturbances"))
+      if (d["kind"] == kind) return d;
+    return Json();
+  };
+  EXPECT_EQ(by_kind("gust")["state"], "scheduled");
+  EXPECT_EQ(by_kind("step")["state"], "scheduled");
+  ASSERT_EQ(Post(base + "/control", R"({"action":"step","steps":100})")->status, 200);  // t = 0.1
+  Json imp = by_kind("impulse");
+  EXPECT_EQ(imp["state"], "finished") << imp;
+  EXPECT_FALSE(imp["active"]);
+  EXPECT_TRUE(imp["remaining"].is_null());
+  EXPECT_EQ(imp["end"], imp["start"]);
+  Json gust = by_kind("gust");
+  EXPECT_EQ(gust["state"], "active") << gust;
+  EXPECT_NEAR(gust["remaining"].get<double>(), 0.05, 1e-6);
+  ASSERT_EQ(Post(base + "/control", R"({"action":"step","steps":100})")->status, 200);  // t = 0.2
+  EXPECT_EQ(by_kind("gust")["state"], "finished");
+  EXPECT_NEAR(by_kind("gust")["end"].get<double>(), 0.15, 1e-9);
+  EXPECT_EQ(by_kind("step")["state"], "scheduled");
+  EXPECT_TRUE(by_kind("step")["end"].is_null());
+  Delete("/api/sessions/" + id);
+}
+
+TEST_F(ServerTest, ResetIfUnusedOnlyResetsASessionNobodyUses) {
+  const std::string id = CreateSession(R"({"time_scale":4})");
+  const std::string base = "/api/sessions/" + id;
+  auto session_info = [&]() {
+    for (const auto& s : GetJson("/api/sessions"))
+      if (s["id"] == id) return s;
+    return Json();
+  };
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  Json info = session_info();
+  EXPECT_FALSE(info["touched"]);
+  ASSERT_GT(info["t"].get<double>(), 0.1);
+  // Never read, never changed, no stream: reset, and that reset is not a change.
+  auto r = Post(base + "/control", R"({"action":"reset","if_unused":true})");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  Json st = Json::parse(r->body);
+  EXPECT_TRUE(st["reset"]);
+  EXPECT_LT(st["t"].get<double>(), 0.05);
+  EXPECT_FALSE(session_info()["touched"]);
+  // Read by a script just now: not reset.
+  GetJson(base + "/params");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  st = Json::parse(Post(base + "/control", R"({"action":"reset","if_unused":true})")->body);
+  EXPECT_FALSE(st["reset"]);
+  EXPECT_GT(st["t"].get<double>(), 0.1);
+  // Changed by a request: never again (a rejected request changes nothing, touched included).
+  ExpectError(Patch(base + "/params", R"({"adrc.roll.beta1": -5})"), 422, "invalid_params");
+  EXPECT_FALSE(session_info()["touched"]);
+  ASSERT_EQ(Post(base + "/reference", R"({"z": 3})")->status, 200);
+  EXPECT_TRUE(session_info()["touched"]);
+  // if_unused belongs to reset alone.
+  ExpectError(Post(base + "/control", R"({"action":"pause","if_unused":true})"), 422, "invalid");
+  ExpectError(Post(base + "/control", R"({"action":"reset","if_unused":1})"), 400, "bad_type");
+  Delete(base);
 }
 
 TEST_F(ServerTest, ControlPauseStepResumeTimeScaleLoad) {

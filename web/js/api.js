@@ -90,6 +90,7 @@ export class Stream {
     this.timer = null;
     this.lastMessage = 0;
     this.stopped = false;
+    this.failures = 0;  // errors since the last successful open
   }
 
   start() {
@@ -106,11 +107,14 @@ export class Stream {
 
   connect() {
     clearTimeout(this.timer);
-    this.h.onState?.(this.opened ? 'reconnecting' : 'connecting');
+    // Once a retry has failed the server is unreachable: stay "offline" while retrying.
+    if (this.failures >= 2) this.h.onState?.('offline', 'retrying…');
+    else this.h.onState?.(this.opened ? 'reconnecting' : 'connecting');
     const es = new EventSource(this.url);
     this.es = es;
     es.onopen = () => {
       this.delay = 500;
+      this.failures = 0;
       const again = this.opened > 0;
       this.opened += 1;
       this.h.onState?.('live');
@@ -131,7 +135,8 @@ export class Stream {
       es.close();
       this.es = null;
       if (this.stopped) return;
-      this.h.onState?.(this.delay >= 4000 ? 'offline' : 'reconnecting', `retry in ${(this.delay / 1000).toFixed(1)} s`);
+      this.failures += 1;
+      this.h.onState?.(this.failures >= 2 ? 'offline' : 'reconnecting', `retry in ${(this.delay / 1000).toFixed(1)} s`);
       this.timer = setTimeout(() => this.connect(), this.delay);
       this.delay = Math.min(this.delay * 2, 4000);
     };

@@ -1,6 +1,6 @@
 // Flight controls: scenario and controller comparison (reconfigures the live session), set
 // point entry and presets. Yaw is entered in degrees and sent in radians.
-import { DEG2RAD, RAD2DEG } from './units.js';
+import { DEG2RAD, RAD2DEG, parseNumber } from './units.js';
 import { vehicleColor } from './colors.js';
 
 // Set-point presets (positions in m, yaw in degrees). These are targets, not parameter ranges.
@@ -40,7 +40,7 @@ export class FlightPanel {
     const fields = {};
     const grid = h('div', { className: 'grid4' });
     for (const [k, unit] of [['x', 'm'], ['y', 'm'], ['z', 'm'], ['yaw', '°']]) {
-      const input = h('input', { type: 'number', id: `sp-${k}`, step: k === 'yaw' ? '5' : '0.5' });
+      const input = h('input', { type: 'text', id: `sp-${k}`, inputMode: 'decimal', autocomplete: 'off', className: 'num' });
       fields[k] = input;
       input.addEventListener('keydown', (ev) => { if (ev.key === 'Enter') this.sendSetpoint(); });
       grid.append(h('label', { htmlFor: `sp-${k}` }, `${k === 'yaw' ? 'ψ yaw' : k} (${unit})`, input));
@@ -126,7 +126,12 @@ export class FlightPanel {
     if (r) {
       const txt = `current: x ${r.x.toFixed(2)}  y ${r.y.toFixed(2)}  z ${r.z.toFixed(2)} m  ψ ${(r.yaw * RAD2DEG).toFixed(1)}°`;
       if (this.curRef.textContent !== txt) this.curRef.textContent = txt;
-      if (!this.reference) this.fillFields(r);
+      // The boxes follow the session's set point (changed here, by another page or a script),
+      // except while the user is typing in one of them.
+      const shown = this.shownRef;
+      const moved = !shown || ['x', 'y', 'z', 'yaw'].some((k) => Math.abs(shown[k] - r[k]) > 1e-9);
+      const editing = Object.values(this.fields).some((el) => el === document.activeElement || el.classList.contains('bad'));
+      if (moved && !editing) { this.fillFields(r); this.shownRef = r; }
       this.reference = r;
     }
   }
@@ -138,7 +143,20 @@ export class FlightPanel {
 
   async sendSetpoint(ref) {
     const body = {};
-    const src = ref || Object.fromEntries(Object.entries(this.fields).map(([k, el]) => [k, el.value.trim() === '' ? null : Number(el.value)]));
+    let src = ref;
+    if (!src) {
+      // Typed values: blank leaves that coordinate as it is; anything else must be a number.
+      src = {};
+      const bad = [];
+      for (const [k, el] of Object.entries(this.fields)) {
+        if (el.value.trim() === '') { src[k] = null; continue; }
+        const got = parseNumber(el.value);
+        if (got.error) bad.push(`${k === 'yaw' ? 'ψ yaw' : k}: “${el.value.trim().slice(0, 24)}” is ${got.error}`);
+        else src[k] = got.value;
+        el.classList.toggle('bad', !!got.error);
+      }
+      if (bad.length) { this.toast(`Set point not sent: ${bad.join('; ')}`); return; }
+    }
     for (const k of ['x', 'y', 'z']) if (Number.isFinite(src[k])) body[k] = src[k];
     if (Number.isFinite(src.yaw)) body.yaw = src.yaw * DEG2RAD;
     try {

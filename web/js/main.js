@@ -116,7 +116,72 @@ function setConn(state, detail) {
   c.dataset.state = state;
   $('conn-text').textContent = { connecting: 'connecting…', live: 'live', reconnecting: 'reconnecting…', offline: 'offline' }[state]
     + (detail && state !== 'live' ? ` (${detail})` : '');
+  // While the server is unreachable the readouts are stale: say so instead of "running".
+  const stale = state === 'offline' || state === 'reconnecting';
+  document.body.classList.toggle('stale', stale);
+  if (stale && lastFrame) {
+    const st = $('ro-status');
+    st.textContent = state === 'offline' ? 'offline' : 'no data';
+    st.dataset.status = 'offline';
+  } else if (state === 'live' && lastFrame) {
+    updateReadouts(lastFrame);
+  }
 }
+
+// The server's instance id (GET /api/health): a new one after a reconnect means the server was
+// restarted and every session was reset.
+let serverInstance = null;
+async function checkInstance(again) {
+  let h = null;
+  try { h = await api.health(); } catch { return; }
+  if (h?.limits?.time_scale) setTimeScales(h.limits.time_scale);
+  const id = h?.instance;
+  if (!id) return;
+  if (again && serverInstance && id !== serverInstance) {
+    notice('The server restarted: its state was reset (time, parameters, disturbances and sessions other than "default").');
+  }
+  serverInstance = id;
+}
+
+/** The time-scale menu: a 1-2.5-5 ladder inside the API's limits, the limits themselves included. */
+function setTimeScales({ min, max }) {
+  if (!(min > 0 && max >= min)) return;
+  const ladder = [0.1, 0.25, 0.5, 1, 2, 4, 5, 10, 20, 50, 100].filter((v) => v > min && v < max);
+  const values = [min, ...ladder, max];
+  const sel = $('sel-timescale');
+  const cur = Number(sel.value) || 1;
+  if (!values.includes(cur) && cur >= min && cur <= max) values.push(cur);
+  values.sort((a, b) => a - b);
+  sel.replaceChildren(...values.map((v) => new Option(String(v), String(v), false, v === cur)));
+}
+
+// First view: a page that opens on the `default` session asks the server to restart it from
+// t = 0 if nobody uses it (never changed by a request, no other page's stream, no recent read);
+// the server decides, so a session a script or another page uses is never reset. Otherwise,
+// on a long-settled session, a one-line hint says what to do.
+let firstViewDone = false;
+async function firstView() {
+  if (firstViewDone || session !== 'default') return;
+  firstViewDone = true;
+  try {
+    const st = await api.control({ action: 'reset', if_unused: true });
+    if (st?.reset) { plots.clear(); scene.clearTrails(); return; }
+    if (st && st.t > 15 && st.status === 'running') {
+      notice(`This session has been running for ${Math.round(st.t)} s and has settled: press a disturbance (Disturb tab) or Reset to watch the controllers work.`, 30000);
+    }
+  } catch { /* an older server without if_unused: nothing to do */ }
+}
+
+/** A one-line notice under the header that stays until dismissed (or `ms`). */
+let noticeTimer = null;
+function notice(text, ms = 20000) {
+  const n = $('notice');
+  $('notice-text').textContent = text;
+  n.hidden = !text;
+  clearTimeout(noticeTimer);
+  if (text && ms) noticeTimer = setTimeout(() => { n.hidden = true; }, ms);
+}
+$('notice-close').addEventListener('click', () => notice(''));
 
 // After a (re)connect the plots are back-filled from the recorded history; live samples that
 // arrive while it loads are queued and replayed on top.
@@ -124,14 +189,15 @@ let backfill = null;  // {queued: [samples...]} while a history request is in fl
 let needBackfill = false;
 
 async function runBackfill(t) {
-  backfill = { queued: [] };
+  const mine = { queued: [] };  // a later back-fill replaces `backfill`; this one keeps its own
+  backfill = mine;
   try {
     const h = await api.history(t - plots.windowS - 1);  // only what the window shows
-    plots.backfill(h?.vehicles || [], backfill.queued);
+    if (backfill === mine) plots.backfill(h?.vehicles || [], mine.queued);
   } catch (e) {
     console.warn('history back-fill failed:', e.message);
   } finally {
-    backfill = null;
+    if (backfill === mine) backfill = null;
   }
 }
 
@@ -161,6 +227,7 @@ function onFrame(f) {
 }
 
 function updateReadouts(f) {
+  if (document.body.classList.contains('stale')) return;
   $('ro-time').textContent = `${f.t.toFixed(2)} s`;
   $('ro-rtf').textContent = fmt(f.rtf, 3);
   $('ro-scenario').textContent = f.scenario || '–';
@@ -177,7 +244,7 @@ function updateReadouts(f) {
     if (![...ts.options].some((o) => Number(o.value) === f.time_scale)) ts.add(new Option(String(f.time_scale), String(f.time_scale)));
     ts.value = String(f.time_scale);
   }
-  disturbances.update(f.disturbances);
+  disturbances.update(f.disturbances, f.t);
   metrics.update(f);
   flight.sync(f);
 }
@@ -199,6 +266,7 @@ const stream = new Stream(api.eventsUrl(), {
   onParams: (d) => params.onEvent(d),
   onStatus: (d) => { if (d && d.status && lastFrame) updateReadouts({ ...lastFrame, ...d }); },
   onOpen: async (again) => {
+    if (!again) await firstView();  // before any read: a read counts as use
     // On every (re)connect re-read what may have changed while we were away.
     if (!paramsLoaded) {
       try { params.load(await api.params()); paramsLoaded = true; } catch (e) { toast(`Could not read parameters: ${e.message}`); }
@@ -207,6 +275,7 @@ const stream = new Stream(api.eventsUrl(), {
     }
     loadStatic();
     needBackfill = true;
+    checkInstance(again);
     if (again) toast('Reconnected to the server', 'info');
   },
 });

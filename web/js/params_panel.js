@@ -1,9 +1,16 @@
 // Gain controls, built entirely from the server's parameter table (GET .../params): grouped
 // sliders with numeric entry and units. No ranges live in this file. Changes are sent while
 // the user drags, throttled; changes made elsewhere arrive through `event: params`.
-import { displayUnit, roundToStep, fmt } from './units.js';
+import { displayUnit, roundToStep, fmt, parseNumber } from './units.js';
 
 const THROTTLE_MS = 120;
+const LOG_STEPS = 1000;  // positions of a logarithmic slider
+
+/** Slider position of a wire value on a log slider (values below its left end sit there). */
+function logPos({ lo, hi }, v) {
+  if (!(v > lo)) return 0;
+  return Math.min(LOG_STEPS, Math.round((Math.log(v / lo) / Math.log(hi / lo)) * LOG_STEPS));
+}
 
 export class ParamsPanel {
   /** `api`: Api; `toast(msg, kind)`: user feedback. */
@@ -34,9 +41,28 @@ export class ParamsPanel {
     search.setAttribute('aria-label', 'Filter parameters');
     search.value = filter;
     search.addEventListener('input', () => this.applyFilter(search.value));
-    const resetAll = button('Reset all', 'Reset every parameter to its default', () => this.resetKeys(table.map((p) => p.key)));
+    // Reset all touches every parameter: it asks first (inline, so it works with the keyboard).
+    const confirmBox = document.createElement('div');
+    confirmBox.className = 'confirm';
+    confirmBox.setAttribute('role', 'alertdialog');
+    confirmBox.setAttribute('aria-label', 'Confirm reset of all parameters');
+    confirmBox.hidden = true;
+    const changed = () => this.table.filter((p) => { const r = this.rows.get(p.key); return r && Math.abs(r.value - p.default) > 1e-12 * Math.max(1, Math.abs(p.default)); }).length;
+    const ask = document.createElement('span');
+    const yes = button('Reset all', 'Yes: reset every parameter to its default', () => { confirmBox.hidden = true; this.resetKeys(table.map((p) => p.key)); });
+    yes.className = 'danger';
+    yes.dataset.confirm = 'yes';
+    const no = button('Cancel', 'Keep the parameters as they are', () => { confirmBox.hidden = true; resetAll.focus(); });
+    no.dataset.confirm = 'no';
+    confirmBox.append(ask, yes, no);
+    const resetAll = button('Reset all', 'Reset every parameter to its default (asks first)', () => {
+      ask.textContent = `Reset all ${table.length} parameters to their defaults (${changed()} changed)?`;
+      confirmBox.hidden = false;
+      no.focus();
+    });
+    resetAll.dataset.action = 'reset-all';
     tools.append(search, resetAll);
-    this.el.append(tools);
+    this.el.append(tools, confirmBox);
 
     const groups = new Map();
     for (const p of table) {
@@ -94,26 +120,46 @@ export class ParamsPanel {
     range.type = kind === 'bool' ? 'checkbox' : 'range';
     range.id = id;
     range.dataset.key = p.key;
+    // A text box, not type=number: a number box never tells the page what was typed (Chromium
+    // reports "" for letters and "75" for "7,5"), so letters would be read as 0.
     const number = document.createElement('input');
-    number.type = 'number';
+    number.type = 'text';
+    number.className = 'val';
+    number.inputMode = 'decimal';
+    number.autocomplete = 'off';
+    number.spellcheck = false;
     number.setAttribute('aria-label', `${p.label || p.key} value${disp.unit ? ` in ${disp.unit}` : ''}`);
+    const msg = document.createElement('div');
+    msg.className = 'perr';
+    msg.id = `${id}-err`;
+    msg.setAttribute('role', 'alert');
+    msg.hidden = true;
+    number.setAttribute('aria-describedby', msg.id);
     if (kind === 'bool') {
       number.hidden = true;
     } else {
-      for (const el of [range, number]) {
-        el.min = String(roundToStep(p.min * disp.scale, step * disp.scale / 100));
-        el.max = String(roundToStep(p.max * disp.scale, step * disp.scale / 100));
-        el.step = String(step * disp.scale);
+      if (p.slider === 'log' && p.slider_min > 0 && p.max > p.slider_min) {
+        // The table's slider column: log travel from slider_min to max (positions 0..LOG_STEPS).
+        range.min = '0';
+        range.max = String(LOG_STEPS);
+        range.step = '1';
+      } else {
+        range.min = String(roundToStep(p.min * disp.scale, step * disp.scale / 100));
+        range.max = String(roundToStep(p.max * disp.scale, step * disp.scale / 100));
+        range.step = String(step * disp.scale);
       }
       range.setAttribute('aria-valuetext', '');
     }
-    const r = { info: p, range, number, wrap, disp, step, kind };
+    const log = p.slider === 'log' && p.slider_min > 0 && p.max > p.slider_min ? { lo: p.slider_min, hi: p.max } : null;
+    const r = { info: p, range, number, wrap, disp, step, kind, msg, log };
     this.rows.set(p.key, r);
-    this.show(r, p.value ?? p.default);
+    r.server = p.value ?? p.default;  // the value last confirmed by the server
+    this.show(r, r.server);
 
     const onInput = (src) => {
       const wire = this.toWire(r, src);
       if (wire === null) return;
+      this.setError(r, '');
       this.show(r, wire, src);
       this.queue(p.key, wire);
     };
@@ -122,19 +168,67 @@ export class ParamsPanel {
     range.addEventListener('input', () => onInput(range));
     range.addEventListener('change', () => { r.busy = null; onInput(range); this.flush(); });
     number.addEventListener('input', () => { r.busy = number; });
-    number.addEventListener('change', () => { r.busy = null; onInput(number); this.flush(); });
+    number.addEventListener('change', () => {
+      r.busy = null;
+      onInput(number);
+      this.show(r, r.value);  // "7,5" reads back as 7.5
+      this.flush();
+    });
+    number.addEventListener('keydown', (ev) => {
+      if (ev.key === 'Escape') { r.busy = null; this.show(r, r.value); this.setError(r, ''); }
+    });
     number.addEventListener('blur', () => { r.busy = null; });
-    wrap.append(range, number);
+    wrap.append(range, number, msg);
     return wrap;
   }
 
+  /**
+   * The wire value of what a slider or box holds, or null (with the row's message set and the
+   * old value shown again) when it is not a number or is out of the table's range.
+   */
   toWire(r, src) {
     if (r.kind === 'bool') return src.checked ? 1 : 0;
-    const v = Number(src.value);
+    let v;
+    if (src === r.number) {
+      const got = parseNumber(src.value);
+      if (got.error) return this.reject(r, `${src.value.trim() ? `“${src.value.trim().slice(0, 24)}” is` : 'an empty box is'} ${got.error}`);
+      v = got.value;
+    } else if (r.log) {
+      const pos = Number(src.value);
+      if (pos <= 0) return r.log.lo;
+      const w = r.log.lo * (r.log.hi / r.log.lo) ** (pos / LOG_STEPS);
+      return roundToStep(Number(w.toPrecision(3)), r.step);  // 3 significant digits on the grid
+    } else {
+      v = Number(src.value);
+    }
     if (!Number.isFinite(v)) return null;
     let w = v / r.disp.scale;
-    if (r.kind === 'integer') w = Math.round(w);
-    return roundToStep(w, r.step / 1000);
+    if (r.kind === 'integer') {
+      if (Math.abs(w - Math.round(w)) > 1e-9) return this.reject(r, `${labelOf(r)} must be a whole number`);
+      w = Math.round(w);
+    }
+    const { min, max } = r.info;
+    const tol = 1e-9 * Math.max(1, Math.abs(max - min));
+    if (w < min - tol || w > max + tol) {
+      const d = (x) => fmt(roundToStep(x * r.disp.scale, (r.step * r.disp.scale) / 1000), 6);
+      return this.reject(r, `${labelOf(r)} must be in [${d(min)}, ${d(max)}]${r.disp.unit ? ` ${r.disp.unit}` : ''}`);
+    }
+    return roundToStep(Math.min(max, Math.max(min, w)), r.step / 1000);
+  }
+
+  /** Bad input: say why in the row, show the value in force again, send nothing. */
+  reject(r, why) {
+    this.setError(r, `${why}; kept ${fmt(roundToStep(r.value * r.disp.scale, (r.step * r.disp.scale) / 1000), 6)}`);
+    this.show(r, r.value);
+    return null;
+  }
+
+  setError(r, text) {
+    r.msg.textContent = text;
+    r.msg.hidden = !text;
+    r.wrap.classList.toggle('err', !!text);
+    clearTimeout(r.msgTimer);
+    if (text) r.msgTimer = setTimeout(() => this.setError(r, ''), 8000);
   }
 
   /** Shows a wire value in a row (skipping the element the user is editing). */
@@ -144,7 +238,7 @@ export class ParamsPanel {
       if (except !== r.range) r.range.checked = wire !== 0;
     } else {
       const d = roundToStep(wire * r.disp.scale, (r.step * r.disp.scale) / 1000);
-      if (except !== r.range && r.busy !== r.range) r.range.value = String(d);
+      if (except !== r.range && r.busy !== r.range) r.range.value = String(r.log ? logPos(r.log, wire) : d);
       if (except !== r.number && r.busy !== r.number) r.number.value = String(d);
       r.range.setAttribute('aria-valuetext', `${fmt(d, 4)} ${r.disp.unit}`.trim());
     }
@@ -168,11 +262,24 @@ export class ParamsPanel {
     this.lastSend = performance.now();
     try {
       await this.api.patchParams(patch);
-      for (const k of Object.keys(patch)) this.rows.get(k)?.wrap.classList.remove('err');
+      for (const [k, v] of Object.entries(patch)) {
+        const r = this.rows.get(k);
+        if (r) { r.server = v; r.wrap.classList.remove('err'); }
+      }
     } catch (e) {
+      if (!e.status) {  // no answer at all: the server is unreachable, the change was not made
+        this.toast(`Could not change ${Object.keys(patch).map((k) => labelOf(this.rows.get(k)) || k).join(', ')}: the server is unreachable (${e.message})`);
+        for (const k of Object.keys(patch)) { const r = this.rows.get(k); if (r) this.show(r, r.server); }
+        return;
+      }
       const errs = e.errors?.length ? e.errors : [{ field: e.field, message: e.message }];
-      for (const er of errs) this.rows.get(er.field)?.wrap.classList.add('err');
-      this.toast(`Parameter rejected: ${errs.map((x) => x.message).join('; ')}`);
+      const words = errs.map((x) => {
+        const r = this.rows.get(x.field);
+        const m = r && x.field ? String(x.message).split(x.field).join(labelOf(r)) : x.message;
+        if (r) this.setError(r, m);
+        return m;
+      });
+      this.toast(`Parameter rejected: ${words.join('; ')}`);
       this.refresh();
     }
   }
@@ -185,7 +292,7 @@ export class ParamsPanel {
     }
     try {
       await this.api.patchParams(patch);
-      for (const [k, v] of Object.entries(patch)) this.show(this.rows.get(k), v);
+      for (const [k, v] of Object.entries(patch)) { const r = this.rows.get(k); r.server = v; this.show(r, v); }
     } catch (e) {
       this.toast(`Reset failed: ${e.message}`);
     }
@@ -197,7 +304,13 @@ export class ParamsPanel {
       const table = await this.api.params();
       if (!table.length) return;
       const sameKeys = table.length === this.rows.size && table.every((p) => this.rows.has(p.key));
-      if (sameKeys) for (const p of table) this.show(this.rows.get(p.key), p.value ?? p.default);
+      if (sameKeys) {
+        for (const p of table) {
+          const r = this.rows.get(p.key);
+          r.server = p.value ?? p.default;
+          this.show(r, r.server);
+        }
+      }
       else this.load(table);
     } catch (e) {
       this.toast(`Could not read parameters: ${e.message}`);
@@ -218,6 +331,7 @@ export class ParamsPanel {
     }
     for (const [k, v] of entries) {
       const r = this.rows.get(k);
+      if (r) r.server = Number(v);
       if (r && !(k in this.pending)) this.show(r, Number(v));
     }
   }
@@ -237,6 +351,10 @@ export class ParamsPanel {
       if (q && any) det.open = true;
     }
   }
+}
+
+function labelOf(r) {
+  return r ? r.info.label || r.info.key : '';
 }
 
 function button(text, title, onClick) {

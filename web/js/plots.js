@@ -2,7 +2,7 @@
 // called once per animation frame and calls `setData` on each plot only if new samples came.
 import uPlot from 'uplot';
 import { SeriesBuffer } from './series_buffer.js';
-import { AXIS_COLOR, INPUT_COLOR } from './colors.js';
+import { INPUT_COLOR, vehicleColor } from './colors.js';
 import { RAD2DEG } from './units.js';
 
 const AXES3 = ['roll', 'pitch', 'yaw'];
@@ -26,6 +26,9 @@ const MAX_WINDOW_S = 60;
 
 const DASH_REF = [6, 4];
 const DASH_CMP = [2, 3];
+/** Line style per axis or signal (colour is per vehicle): solid, dashed, dotted. */
+const AXIS_DASH = { x: undefined, y: [7, 4], z: [1.5, 3], roll: undefined, pitch: [7, 4], yaw: [1.5, 3] };
+const REF_COLOR = '#8a95a3';
 
 function axisOpts(scale, label, side = 3) {
   return {
@@ -34,45 +37,50 @@ function axisOpts(scale, label, side = 3) {
   };
 }
 
+/** Position / attitude of every vehicle: colour per vehicle (the 3D view's), dash per axis. */
+function perVehicleAxes(axes, unitScale, refCol = (a) => `${a}_ref`) {
+  return ({ vehicles }) => [
+    ...axes.map((a) => ({ label: `${SYM[a]} ref`, col: refCol(a), veh: 0, color: REF_COLOR, dash: AXIS_DASH[a], width: 1, scale: unitScale, ref: true, key: a })),
+    ...vehicles.flatMap((v, i) => axes.map((a) => ({
+      label: `${SYM[a]} ${v.controller}`, col: a, veh: i, color: vehicleColor(v.controller, i), dash: AXIS_DASH[a],
+      scale: unitScale, key: a }))),
+  ];
+}
+
 /**
  * Plot definitions. `series(ctx)` lists `{label, col, veh, color, dash, scale, width}`; `veh`
- * is a vehicle index. `ctx`: {vehicles: [{controller}], axis, adrcVehicle}.
+ * is a vehicle index. `ctx`: {vehicles: [{controller}], axis, adrcVehicle}. `legend`: 'axes'
+ * (vehicle chips + a key of the axes' line styles) or 'signals' (the selected vehicle's chip +
+ * one entry per signal). `needs`: the columns without which the plot is empty for a vehicle
+ * (a controller without TD/ESO), with the note shown instead.
  */
 const PLOTS = [
   {
-    id: 'position', title: 'Position vs reference', refHint: true, scales: [['m', 'm']],
-    series: ({ vehicles }) => [
-      ...['x', 'y', 'z'].map((a) => ({ label: `${a} ref`, col: `${a}_ref`, veh: 0, color: AXIS_COLOR[a], dash: DASH_REF, width: 1, scale: 'm', ref: true })),
-      ...vehicles.flatMap((v, i) => ['x', 'y', 'z'].map((a) => ({
-        label: vehicles.length > 1 ? `${a} ${v.controller}` : a, col: a, veh: i, color: AXIS_COLOR[a],
-        dash: i ? DASH_CMP : undefined, scale: 'm' }))),
-    ],
+    id: 'position', title: 'Position vs reference', scales: [['m', 'm']], legend: 'axes', axes: ['x', 'y', 'z'],
+    series: perVehicleAxes(['x', 'y', 'z'], 'm'),
   },
   {
-    id: 'attitude', title: 'Attitude vs reference', refHint: true, scales: [['deg', 'angle °']],
-    series: ({ vehicles }) => [
-      ...AXES3.map((a) => ({ label: `${SYM[a]} ref`, col: `${a}_ref`, veh: 0, color: AXIS_COLOR[a], dash: DASH_REF, width: 1, scale: 'deg', ref: true })),
-      ...vehicles.flatMap((v, i) => AXES3.map((a) => ({
-        label: vehicles.length > 1 ? `${SYM[a]} ${v.controller}` : SYM[a], col: a, veh: i, color: AXIS_COLOR[a],
-        dash: i ? DASH_CMP : undefined, scale: 'deg' }))),
-    ],
+    id: 'attitude', title: 'Attitude vs reference', scales: [['deg', 'angle °']], legend: 'axes', axes: AXES3,
+    series: perVehicleAxes(AXES3, 'deg'),
   },
   {
-    id: 'inputs', title: 'Control inputs U1..U4', perVehicle: true, scales: [['acc', 'U1 m/s²'], ['racc', 'U2..4 rad/s²']],
+    id: 'inputs', title: 'Control inputs U1..U4', perVehicle: true, scales: [['acc', 'U1 m/s²'], ['racc', 'U2..4 rad/s²']], legend: 'signals',
     // One vehicle at a time (the selected one): SMC's chattering would hide everything else.
     series: ({ adrcVehicle: i }) => ['u1', 'u2', 'u3', 'u4'].map((u) => ({
       label: u.toUpperCase(), col: u, veh: i, color: INPUT_COLOR[u], scale: u === 'u1' ? 'acc' : 'racc', width: 1.25 })),
   },
   {
-    id: 'td', title: 'TD: reference, x1, x2 (Fig. 7–8)', scales: [['deg', 'angle °'], ['degs', 'rate °/s']], adrc: true,
+    id: 'td', title: 'TD: reference, x1, x2 (Fig. 7–8)', scales: [['deg', 'angle °'], ['degs', 'rate °/s']], adrc: true, legend: 'signals',
+    needs: { cols: ['td_x1', 'td_x2'], what: 'TD (tracking differentiator)' },
     series: ({ axis, adrcVehicle: i }) => [
-      { label: `${SYM[axis]} ref`, col: `${axis}_ref`, veh: i, color: '#8a95a3', dash: DASH_REF, width: 1, scale: 'deg' },
+      { label: `${SYM[axis]} ref`, col: `${axis}_ref`, veh: i, color: REF_COLOR, dash: DASH_REF, width: 1, scale: 'deg' },
       { label: 'x1', col: `${axis}_td_x1`, veh: i, color: '#4fb3ff', scale: 'deg' },
       { label: 'x2', col: `${axis}_td_x2`, veh: i, color: '#ff9f43', scale: 'degs' },
     ],
   },
   {
-    id: 'eso', title: 'ESO: z1 vs angle, z2 vs rate (Fig. 9)', scales: [['deg', 'angle °'], ['degs', 'rate °/s']], adrc: true,
+    id: 'eso', title: 'ESO: z1 vs angle, z2 vs rate (Fig. 9)', scales: [['deg', 'angle °'], ['degs', 'rate °/s']], adrc: true, legend: 'signals',
+    needs: { cols: ['eso_z1', 'eso_z2'], what: 'ESO (extended state observer)' },
     series: ({ axis, adrcVehicle: i }) => [
       { label: SYM[axis], col: axis, veh: i, color: '#d7dde5', width: 1.25, scale: 'deg' },
       { label: 'z1', col: `${axis}_eso_z1`, veh: i, color: '#4fb3ff', dash: DASH_REF, scale: 'deg' },
@@ -81,7 +89,8 @@ const PLOTS = [
     ],
   },
   {
-    id: 'z3', title: 'ESO z3 vs total disturbance (Fig. 10)', scales: [['racc', 'rad/s²']], adrc: true,
+    id: 'z3', title: 'ESO z3 vs total disturbance (Fig. 10)', scales: [['racc', 'rad/s²']], adrc: true, legend: 'signals',
+    needs: { cols: ['eso_z3'], what: 'ESO (extended state observer)' },
     series: ({ axis, adrcVehicle: i }) => [
       { label: 'total f', col: `${axis}_f_true`, veh: i, color: '#8a95a3', width: 1.25, scale: 'racc' },
       { label: 'z3', col: `${axis}_eso_z3`, veh: i, color: '#4fb3ff', scale: 'racc' },
@@ -89,6 +98,39 @@ const PLOTS = [
     ],
   },
 ];
+
+/** A short line sample (SVG) in a colour and dash, for the compact legends. */
+function lineKey(color, dash, width = 1.6) {
+  const ns = 'http://www.w3.org/2000/svg';
+  const svg = document.createElementNS(ns, 'svg');
+  svg.setAttribute('width', '18');
+  svg.setAttribute('height', '6');
+  svg.setAttribute('aria-hidden', 'true');
+  const l = document.createElementNS(ns, 'line');
+  l.setAttribute('x1', '0'); l.setAttribute('y1', '3'); l.setAttribute('x2', '18'); l.setAttribute('y2', '3');
+  l.setAttribute('stroke', color);
+  l.setAttribute('stroke-width', String(width));
+  if (dash) l.setAttribute('stroke-dasharray', dash.join(' '));
+  svg.append(l);
+  return svg;
+}
+
+function chip(text, color) {
+  const c = document.createElement('span');
+  c.className = 'vchip';
+  c.dataset.vehicle = text;
+  const dot = document.createElement('i');
+  dot.style.background = color;
+  c.append(dot, document.createTextNode(text));
+  return c;
+}
+
+function keyItem(text, color, dash, width) {
+  const k = document.createElement('span');
+  k.className = 'lkey';
+  k.append(lineKey(color, dash, width), document.createTextNode(text));
+  return k;
+}
 
 export class Plots {
   constructor(container) {
@@ -166,7 +208,7 @@ export class Plots {
   setAdrcVehicle(i) { this.adrcVehicle = i; this.build(); }
 
   build() {
-    for (const p of this.plots) { p.u.destroy(); this.resizeObs.unobserve(p.el); }
+    for (const p of this.plots) { p.u.destroy(); this.resizeObs.unobserve(p.body); }
     this.container.replaceChildren();
     this.plots = [];
     const ctx = { vehicles: this.vehicles, axis: this.axis, adrcVehicle: this.adrcVehicle };
@@ -184,56 +226,74 @@ export class Plots {
       png.title = `Save “${def.title}” as PNG`;
       png.setAttribute('aria-label', `Save plot ${def.title} as PNG`);
       png.addEventListener('click', () => this.savePng(def.id));
-      title.append(name);
-      if (def.refHint) {
-        const hint = document.createElement('span');
-        hint.className = 'hint';
-        hint.textContent = '- - reference';
-        title.append(hint);
-      }
-      title.append(png);
+      title.append(name, png);
+      const series = this.vehicles.length ? def.series(ctx) : [];
+      const legend = this.legend(def, series);
       const body = document.createElement('div');
       body.className = 'plot-body';
       const empty = document.createElement('div');
       empty.className = 'plot-empty';
       empty.textContent = 'waiting for data…';
-      el.append(title, body, empty);
+      const note = document.createElement('div');
+      note.className = 'plot-note';
+      note.hidden = true;
+      el.append(title, legend, body, empty, note);
       this.container.append(el);
 
-      const series = this.vehicles.length ? def.series(ctx) : [];
+      const p = { def, series, el, body, empty, note, legend, hasData: false, ext: {} };
       const scales = { x: { time: false, range: () => this.xRange() } };
       const axes = [{ ...axisOpts('x', null, 2), size: 22, grid: { show: true, stroke: '#222931', width: 1 } }];
       def.scales.forEach(([key, label], k) => {
-        scales[key] = { auto: true, range: (u, min, max) => padRange(min, max, MIN_SPAN[key] || 0.1) };
+        // The y ranges are computed here from the samples in view (render()), not by uPlot.
+        scales[key] = { auto: true, range: () => (p.ext[key] ? [...p.ext[key]] : padRange(null, null, MIN_SPAN[key] || 0.1)) };
         axes.push(axisOpts(key, label, k === 0 ? 3 : 1));
       });
       const opts = {
         width: 300, height: 150, pxAlign: false,
         cursor: { drag: { x: false, y: false }, points: { show: false } },
-        legend: { show: true, live: false },
+        legend: { show: false },
         scales, axes,
         series: [{}, ...series.map((s) => ({
           label: s.label, stroke: s.color, width: s.width ?? 1.5, dash: s.dash, scale: s.scale, spanGaps: false,
           points: { show: false },
         }))],
       };
-      const u = new uPlot(opts, [[], ...series.map(() => [])], body);
-      // References are drawn dashed and named in the title; their legend entries would crowd it.
-      const rows = u.root.querySelectorAll('.u-legend .u-series');
-      const off = rows.length > series.length ? 1 : 0;  // a row for the x series, if uPlot made one
-      series.forEach((s, k) => { if (s.ref && rows[k + off]) rows[k + off].style.display = 'none'; });
-      this.plots.push({ def, u, series, el, body, empty, hasData: false });
+      p.u = new uPlot(opts, [[], ...series.map(() => [])], body);
+      this.plots.push(p);
       this.resizeObs.observe(body);
     }
     this.fit();
     this.dirty = true;
   }
 
+  /**
+   * The compact legend: for per-axis plots one chip per vehicle (its colour) and a key of the
+   * axes' line styles; for single-vehicle plots the vehicle's chip and one entry per signal.
+   */
+  legend(def, series) {
+    const lg = document.createElement('div');
+    lg.className = 'plot-legend';
+    if (!this.vehicles.length) return lg;
+    if (def.legend === 'axes') {
+      this.vehicles.forEach((v, i) => lg.append(chip(v.controller, vehicleColor(v.controller, i))));
+      const sep = document.createElement('span');
+      sep.className = 'lsep';
+      lg.append(sep);
+      for (const a of def.axes) lg.append(keyItem(SYM[a], '#d7dde5', AXIS_DASH[a]));
+      lg.append(keyItem('ref', REF_COLOR, undefined, 1));
+    } else {
+      const i = this.adrcVehicle;
+      const v = this.vehicles[i];
+      if (v) lg.append(chip(v.controller, vehicleColor(v.controller, i)));
+      for (const s of series) lg.append(keyItem(s.label, s.color, s.dash, s.width ?? 1.5));
+    }
+    return lg;
+  }
+
   fit() {
     for (const p of this.plots) {
       const w = p.body.clientWidth;
-      const legend = p.u.root.querySelector('.u-legend');
-      const h = p.body.clientHeight - (legend ? legend.offsetHeight : 0);
+      const h = p.body.clientHeight;
       if (w > 0 && h > 40 && (w !== p.u.width || h !== p.u.height)) p.u.setSize({ width: w, height: h });
     }
   }
@@ -258,10 +318,24 @@ export class Plots {
       const cols = p.series.map((s) => this.alignedColumn(s.veh, s.col, n));
       const any = cols.some((c) => c && hasFinite(c));
       p.empty.hidden = any;
-      if (!any && p.def.adrc) p.empty.textContent = 'no ADRC signals for this vehicle';
       p.hasData = any && n > 1;
+      this.updateNote(p, cols);
+      p.ext = yRanges(p.def.scales.map(([k]) => k), p.series, cols);
       p.u.setData([t, ...cols.map((c) => c || new Float64Array(n).fill(NaN))]);
     }
+  }
+
+  /** A note in the plot when the selected vehicle has no TD / ESO (smc, pid, ...). */
+  updateNote(p, cols) {
+    const need = p.def.needs;
+    let text = '';
+    if (need && p.hasData) {
+      const missing = p.series.every((s, k) => !need.cols.some((c) => s.col.endsWith(`_${c}`)) || !(cols[k] && hasFinite(cols[k])));
+      const v = this.vehicles[this.adrcVehicle];
+      if (missing && v) text = `${v.controller} has no ${need.what}: pick another vehicle above`;
+    }
+    if (p.note.textContent !== text) p.note.textContent = text;
+    p.note.hidden = !text;
   }
 
   /** The last `n` samples of a vehicle's column, aligned to vehicle 0's time base. */
@@ -294,13 +368,24 @@ export class Plots {
     g.drawImage(src, 0, titleH);
     let x = 8 * dpr;
     g.font = `${10.5 * dpr}px system-ui, sans-serif`;
-    for (const s of p.series) {
-      g.fillStyle = s.color;
-      g.fillRect(x, c.height - 11 * dpr, 12 * dpr, 3 * dpr);
+    // The same compact legend as on the page: vehicles and an axis key, or the signals.
+    const entries = p.def.legend === 'axes'
+      ? [...this.vehicles.map((v, i) => ({ label: v.controller, color: vehicleColor(v.controller, i) })),
+        ...p.def.axes.map((a) => ({ label: SYM[a], color: '#d7dde5', dash: AXIS_DASH[a] })), { label: 'ref', color: REF_COLOR }]
+      : p.series.map((s) => ({ label: s.label, color: s.color, dash: s.dash }));
+    for (const e of entries) {
+      g.strokeStyle = e.color;
+      g.lineWidth = 2 * dpr;
+      g.setLineDash((e.dash || []).map((d) => d * dpr));
+      g.beginPath();
+      g.moveTo(x, c.height - 9.5 * dpr);
+      g.lineTo(x + 14 * dpr, c.height - 9.5 * dpr);
+      g.stroke();
       g.fillStyle = '#d7dde5';
-      g.fillText(s.label, x + 15 * dpr, c.height - 6 * dpr);
-      x += (20 + g.measureText(s.label).width / dpr) * dpr;
+      g.fillText(e.label, x + 17 * dpr, c.height - 6 * dpr);
+      x += (22 + g.measureText(e.label).width / dpr) * dpr;
     }
+    g.setLineDash([]);
     const a = document.createElement('a');
     a.href = c.toDataURL('image/png');
     a.download = `quadlab-${id}.png`;
@@ -347,4 +432,45 @@ function padRange(min, max, minSpan) {
   return [min - d, max + d];
 }
 
-export { PLOTS, COLUMNS, DEG_COLUMNS, axisOpts, padRange, MIN_SPAN, DASH_REF, DASH_CMP };
+/** min / max of the finite values of some columns (null, null when there are none). */
+function extent(cols) {
+  let lo = Infinity, hi = -Infinity;
+  for (const c of cols) {
+    if (!c) continue;
+    for (let i = 0; i < c.length; i++) {
+      const v = c[i];
+      if (v < lo) lo = v;  // NaN compares false both ways
+      if (v > hi) hi = v;
+    }
+  }
+  return lo <= hi ? [lo, hi] : [null, null];
+}
+
+/**
+ * The y range of each scale from the samples in view (every finite value, so a start-up
+ * transient is never clipped), padded; on twin-axis plots the zeros are lined up when both
+ * ranges contain zero.
+ */
+function yRanges(keys, series, cols) {
+  const out = {};
+  for (const k of keys) {
+    const [lo, hi] = extent(series.map((s, j) => (s.scale === k ? cols[j] : null)));
+    out[k] = padRange(lo, hi, MIN_SPAN[k] || 0.1);
+  }
+  if (keys.length === 2) alignZeros(out[keys[0]], out[keys[1]]);
+  return out;
+}
+
+/** Widens two ranges that both contain 0 so that 0 sits at the same height on both. */
+function alignZeros(a, b) {
+  if (!(a[0] <= 0 && a[1] >= 0 && b[0] <= 0 && b[1] >= 0)) return;
+  const fa = -a[0] / (a[1] - a[0]), fb = -b[0] / (b[1] - b[0]);  // zero's height from the bottom
+  const f = Math.max(fa, fb), g = Math.max(1 - fa, 1 - fb);      // common below / above shares
+  for (const r of [a, b]) {
+    const s = Math.max(f > 0 ? -r[0] / f : 0, g > 0 ? r[1] / g : 0);
+    r[0] = -f * s;
+    r[1] = g * s;
+  }
+}
+
+export { PLOTS, COLUMNS, DEG_COLUMNS, axisOpts, padRange, yRanges, alignZeros, MIN_SPAN, DASH_REF, DASH_CMP, AXIS_DASH, lineKey };

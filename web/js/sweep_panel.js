@@ -10,7 +10,13 @@ import { RAD2DEG, ANGLE_AXES } from './units.js';
 const AXES = ['x', 'y', 'z', 'roll', 'pitch', 'yaw'];
 const LABEL = { x: 'x m', y: 'y m', z: 'z m', roll: 'φ °', pitch: 'θ °', yaw: 'ψ °' };
 const SUMMARY = ['settling_time', 'overshoot', 'iae', 'peak_deviation', 'recovery_time'];
-const PANEL_H = 120;
+// The summary's metric names as a person reads them (the wire names are in each row's title).
+const METRIC_NAME = {
+  settling_time: 'settling time s', overshoot: 'overshoot %', iae: 'IAE', peak_deviation: 'peak deviation',
+  recovery_time: 'recovery time s',
+};
+const AXIS_NAME = { x: 'x', y: 'y', z: 'z', roll: 'φ roll', pitch: 'θ pitch', yaw: 'ψ yaw' };
+const PANEL_H = 140;
 
 function el(tag, props = {}, ...children) {
   const e = document.createElement(tag);
@@ -89,12 +95,15 @@ export class SweepPanel {
         cursor: { sync: { key: 'sweep' }, drag: { x: false, y: false }, points: { show: false } },
         legend: { show: false },
         scales: { x: { time: false }, [scale]: { auto: true, range: (u, min, max) => padRange(min, max, MIN_SPAN[scale] || 0.1) } },
-        axes: [{ ...axisOpts('x', 't s', 2), size: 30, grid: { show: true, stroke: '#222931', width: 1 } }, axisOpts(scale, LABEL[a], 3)],
+        // Small panels: y ticks every ~18 px, so an attitude panel gets more than one or two.
+        axes: [{ ...axisOpts('x', 't s', 2), size: 30, grid: { show: true, stroke: '#222931', width: 1 } }, { ...axisOpts(scale, LABEL[a], 3), space: 18 }],
+        // The band is drawn opaque enough, and its edges as lines, to be seen even when the
+        // members hardly differ (N = 8); the median is drawn on top in a contrasting white.
         series: [{},
-          { label: 'p95', stroke: `${color}66`, width: 1, scale, points: { show: false } },
-          { label: 'p5', stroke: `${color}66`, width: 1, scale, points: { show: false } },
-          { label: 'median', stroke: color, width: 1.6, scale, points: { show: false } }],
-        bands: [{ series: [1, 2], fill: `${color}33` }],
+          { label: 'p95', stroke: color, width: 1.25, scale, points: { show: false } },
+          { label: 'p5', stroke: color, width: 1.25, scale, points: { show: false } },
+          { label: 'median', stroke: '#f2f5f8', width: 1.2, scale, points: { show: false } }],
+        bands: [{ series: [1, 2], fill: `${color}73` }],
       };
       this.plots.push({ axis: a, u: new uPlot(opts, [[], [], [], []], holder), holder, points: 0 });
       this.resizeObs.observe(holder);
@@ -128,13 +137,14 @@ export class SweepPanel {
   async run() {
     if (this.busy) return;
     let spec;
-    try { spec = this.spec(); } catch (e) { this.showError(e.message); return; }
+    try { spec = this.spec(); } catch (e) { this.showError(e.message); this.statusEl.textContent = ''; return; }
     this.buildPlots();
     this.busy = true;
     this.runBtn.disabled = true;
     this.showError('');
     const t0 = performance.now();
     this.statusEl.textContent = `running ${spec.sweep.seeds} × ${spec.duration} s…`;
+    this.table.replaceChildren();  // the last result's numbers must not stand for this run
     try {
       const res = await this.api.simulate(spec);
       if (!res?.envelope?.vehicles?.length) throw new Error('the answer has no envelope');
@@ -145,6 +155,7 @@ export class SweepPanel {
         + (diverged ? `, ${diverged} diverged` : '');
     } catch (e) {
       this.result = null;
+      for (const p of this.plots) { p.u.setData([[], [], [], []]); p.points = 0; }
       const msg = e && e.status ? `HTTP ${e.status}${e.code ? ` ${e.code}` : ''}: ${e.message}` : `${e?.message || e}`;
       this.showError(`Monte Carlo failed: ${msg}`);
       this.statusEl.textContent = 'failed';
@@ -183,7 +194,7 @@ export class SweepPanel {
       for (const r of rows.filter((x) => x.metric === m)) {
         const k = ANGLE_AXES.has(r.axis) && m !== 'settling_time' && m !== 'recovery_time' && m !== 'overshoot' ? RAD2DEG : 1;
         body.append(el('tr', { dataset: { metric: m, axis: r.axis } },
-          el('th', { scope: 'row', textContent: m }), el('td', { textContent: r.axis }),
+          el('th', { scope: 'row', textContent: METRIC_NAME[m] || m.replace(/_/g, ' '), title: m }), el('td', { textContent: AXIS_NAME[r.axis] || r.axis }),
           ...['p5', 'p50', 'p95'].map((q) => el('td', { textContent: fmt(r[q] === null ? null : r[q] * k) }))));
       }
     }
@@ -193,7 +204,7 @@ export class SweepPanel {
   debug() {
     return {
       runs: this.runs, busy: this.busy, error: this.error, size: this.result?.size ?? 0,
-      plots: this.plots.map((p) => ({ axis: p.axis, points: p.points })),
+      plots: this.plots.map((p) => ({ axis: p.axis, points: p.points, yTicks: p.u.axes[1]?._splits?.length ?? 0 })),
       summaryRows: this.table.tBodies[0]?.rows.length ?? 0,
     };
   }

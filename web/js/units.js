@@ -35,3 +35,16 @@ export function roundToStep(v, step) {
 export function prettyUnit(u) {
   return u.replace(/\^-1\b/g, '⁻¹').replace(/\^2/g, '²').replace(/\^3/g, '³').replace(/ (?=[a-zA-Z])/g, '·');
 }
+
+/**
+ * Reads a number typed by a person: surrounding blanks are ignored and a decimal comma is read
+ * as a decimal point ("7,5" is 7.5). Returns `{value}` or `{error: 'not a number'}`; an empty
+ * box is not a number either (it must never become 0).
+ */
+export function parseNumber(text) {
+  const s = String(text ?? '').trim().replace(/^\+/, '');
+  const t = /^-?\d*,\d+$|^-?\d+,$/.test(s) ? s.replace(',', '.') : s;
+  if (!/^-?(\d+\.?\d*|\.\d+)(e[+-]?\d+)?$/i.test(t)) return { error: 'not a number' };
+  const v = Number(t);
+  return Number.isFinite(v) ? { value: v } : { error: 'not a number' };
+}
