@@ -221,11 +221,11 @@ std::vector<ParamInfo> Build() {
       QL_REF(metrics.recovery_tol));
 
   // Slider scale column: logarithmic where a linear slider would put the default in the
-  // bottom 2 % of its travel (max >= 50 x default, e.g. beta3 0..100000 around 1000), from
+  // bottom 5 % of its travel (max >= 20 x default, e.g. beta3 0..100000 around 1000), from
   // slider_min = default^2 / max (on the step grid, at least min and one step) so that the
   // default sits mid-travel; values below slider_min (0 included) are typed in. Else linear.
   for (ParamInfo& p : v) {
-    const bool wide = p.kind == ParamKind::kReal && p.min >= 0 && p.def > 0 && p.max >= 50 * p.def;
+    const bool wide = p.kind == ParamKind::kReal && p.min >= 0 && p.def > 0 && p.max >= 20 * p.def;
     if (wide) {
       const double lo = std::round(p.def * p.def / p.max / p.step) * p.step;
       p.slider = ParamSlider::kLog;

@@ -83,8 +83,8 @@ struct Params {
 enum class ParamKind { kReal, kInteger, kBool };
 
 /// How a slider maps its travel onto a parameter's range. kLog: logarithmic from slider_min
-/// (> 0) to max, where a linear slider would put the default in the bottom 2 % of its travel
-/// (max >= 50 x default: beta3 0..100000 around 1000); slider_min = default^2 / max puts the
+/// (> 0) to max, where a linear slider would put the default in the bottom 5 % of its travel
+/// (max >= 20 x default: beta3 0..100000 around 1000); slider_min = default^2 / max puts the
 /// default mid-travel, so it can be fine-tuned; values below slider_min are typed in.
 enum class ParamSlider { kLinear, kLog };
 

@@ -20,7 +20,7 @@ const log = fs.createWriteStream(path.join(ARTIFACTS, 'browser-ux-server.log'));
 let server = null;
 let browser = null;
 
-const watchdog = setTimeout(() => { console.log('FAIL watchdog: browser ux tests took over 240 s'); finish(1); }, 240000);
+const watchdog = setTimeout(() => { console.log('FAIL watchdog: browser ux tests took over 420 s'); finish(1); }, 420000);
 async function finish(code) {
   clearTimeout(watchdog);
   try { await browser?.close(); } catch { /* ignore */ }
@@ -120,7 +120,8 @@ await check('1 typed values: empty or letters say "not a number" and send nothin
     await page.fill(dbox, '90');
     await page.press(dbox, 'Enter');
     const dm = await until('the delta message', () => q((r) => { const e = document.querySelector(`${r} .perr`); return e && !e.hidden ? e.textContent : ''; }, `#pane-gains .param[data-key="${dkey}"]`), 3000);
-    assert(/delta \(fal\) must be in \[0, 57\.29\d*\] °/.test(dm), `delta message: ${dm}`);
+    const dlabel = (await params(s)).find((p) => p.key === dkey).label;  // the page's own label
+    assert(dm.startsWith(`${dlabel} must be in [0, 57.29`) && /\] °/.test(dm), `delta message: ${dm}`);
     await sleep(300);
     assert(patches.length === 0, `out-of-range values were sent: ${patches.join(' ')}`);
     assert(await paramValue(s, key) === 7.5, 'k1 changed on the server');

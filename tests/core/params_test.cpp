@@ -83,11 +83,11 @@ TEST(ParamTableTest, EveryRowWritesItsOwnField) {
 }
 
 TEST(ParamTableTest, SliderScaleColumn) {
-  // Log where a linear slider would put the default in the bottom 2 % (max >= 50 x default);
+  // Log where a linear slider would put the default in the bottom 5 % (max >= 20 x default);
   // the default then sits in the middle of the travel (20..90 %), so it can be tuned both ways.
   int logs = 0;
   for (const auto& p : ParamTable()) {
-    const bool wide = p.kind == ParamKind::kReal && p.min >= 0 && p.def > 0 && p.max >= 50 * p.def;
+    const bool wide = p.kind == ParamKind::kReal && p.min >= 0 && p.def > 0 && p.max >= 20 * p.def;
     EXPECT_EQ(p.slider == ParamSlider::kLog, wide) << p.key;
     if (p.slider == ParamSlider::kLog) {
       ++logs;

@@ -418,6 +418,15 @@ TEST_F(ServerTest, ResetIfUnusedOnlyResetsASessionNobodyUses) {
   EXPECT_FALSE(session_info()["touched"]);
   ASSERT_EQ(Post(base + "/reference", R"({"z": 3})")->status, 200);
   EXPECT_TRUE(session_info()["touched"]);
+  // A session a script changed (and never read) is not reset either.
+  const std::string id2 = CreateSession(R"({"time_scale":4})");
+  ASSERT_EQ(Post("/api/sessions/" + id2 + "/reference", R"({"z": 3})")->status, 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  st = Json::parse(
+      Post("/api/sessions/" + id2 + "/control", R"({"action":"reset","if_unused":true})")->body);
+  EXPECT_FALSE(st["reset"]);
+  EXPECT_GT(st["t"].get<double>(), 0.1);
+  Delete("/api/sessions/" + id2);
   // if_unused belongs to reset alone.
   ExpectError(Post(base + "/control", R"({"action":"pause","if_unused":true})"), 422, "invalid");
   ExpectError(Post(base + "/control", R"({"action":"reset","if_unused":1})"), 400, "bad_type");
