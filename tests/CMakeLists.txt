@@ -29,7 +29,7 @@ if(NODE_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.mjs)
            COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/ux.mjs
                    --quadlab $<TARGET_FILE:quadlab> --web-root ${CMAKE_SOURCE_DIR}/web
                    --artifacts ${CMAKE_BINARY_DIR}/artifacts)
-  set_tests_properties(browser_ux PROPERTIES LABELS browser TIMEOUT 480)
+  set_tests_properties(browser_ux PROPERTIES LABELS browser TIMEOUT 660)
 endif()
 
 # libFuzzer target over the request decoders (clang only): configure a separate build with

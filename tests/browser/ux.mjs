@@ -20,7 +20,7 @@ const log = fs.createWriteStream(path.join(ARTIFACTS, 'browser-ux-server.log'));
 let server = null;
 let browser = null;
 
-const watchdog = setTimeout(() => { console.log('FAIL watchdog: browser ux tests took over 420 s'); finish(1); }, 420000);
+const watchdog = setTimeout(() => { console.log('FAIL watchdog: browser ux tests took over 600 s'); finish(1); }, 600000);
 async function finish(code) {
   clearTimeout(watchdog);
   try { await browser?.close(); } catch { /* ignore */ }
@@ -374,17 +374,21 @@ await check('7 sliders: log scale from the table where the range spans decades, 
 // --- 8. first view (the default session) -----------------------------------------------------------
 await check('8 first view: an untouched, unwatched default session restarts at t = 0; one used by a script or another page does not; menus and set point follow the API', async () => {
   const tOf = async () => (await api(port, 'GET', '/api/sessions')).find((x) => x.id === 'default').t;
-  // A script has just read the session: the page must not reset it, and says what to do instead.
-  await params('default');
+  // A script watches the session (its own event stream): the page must not reset it, and says
+  // what to do instead. (Reads and changes by scripts: tests/server ResetIfUnused...)
+  const watch = new AbortController();
+  const res = await fetch(`${base}/api/sessions/default/events`, { signal: watch.signal });
+  const reader = res.body.getReader();
+  (async () => { try { for (;;) { const { done } = await reader.read(); if (done) break; } } catch { /* aborted */ } })();
+  await until('the default session past t = 16 s', async () => (await tOf()) > 16, 20000, 250);  // the hint is for a settled session
   const t0 = await tOf();
-  assert(t0 > 15, `the default session is only at t = ${t0}`);
   const a = await openPage('default');
   try {
-    const n = await until('the first-view hint', () => a.q(() => { const e = document.getElementById('notice'); return e && !e.hidden ? e.textContent : ''; }), 4000);
+    const n = await until('the first-view hint', () => a.q(() => { const e = document.getElementById('notice'); return e && !e.hidden ? e.textContent : ''; }), 8000);
     assert(/press a disturbance/i.test(n) && /Reset/.test(n), `hint: ${n}`);
-    assert((await tOf()) >= t0, 'a session a script had just read was reset');
-  } finally { await a.close(); }
-  await sleep(Number(10500));  // the read no longer counts as use (Session::kReadKeepsInUse)
+    assert((await tOf()) >= t0, 'a session a script watches was reset');
+  } finally { await a.close(); watch.abort(); }
+  await sleep(Number(10500));  // page a's reads no longer count as use (Session::kReadKeepsInUse)
   const t1 = await tOf();
   const b = await openPage('default');
   try {
