@@ -96,6 +96,27 @@ TEST(SweepTest, EnvelopeIsOrderedAndCollapsesForOneMember) {
     for (int p = 0; p < 5; ++p) EXPECT_EQ(one.bands[0][3][p][k], members[3].traces[0][3][k]);
 }
 
+// The envelope's percentiles are linear interpolation between closest ranks, per point, over
+// the members where the value is defined: hand-computed for five values (and a NaN left out).
+TEST(SweepTest, EnvelopePercentilesInterpolateBetweenRanks) {
+  SweepSpec s;
+  s.envelope_columns = {"x"};
+  std::vector<SweepMember> members;
+  for (double v : {10.0, 2.0, kNaN, 4.0, 1.0, 3.0}) {
+    SweepMember m;
+    m.traces = {{{v, -v}}};  // one vehicle, one column, two points
+    members.push_back(m);
+  }
+  const Envelope env = ComputeEnvelope(s, members);
+  ASSERT_EQ(env.t.size(), 2u);
+  // Sorted 1, 2, 3, 4, 10: rank p/100 * 4.
+  const double want[5] = {1.2, 2.0, 3.0, 4.0, 8.8};  // p5, p25, p50, p75, p95
+  for (int p = 0; p < 5; ++p) {
+    EXPECT_NEAR(env.bands[0][0][p][0], want[p], 1e-12) << kEnvelopePercentiles[p];
+    EXPECT_NEAR(env.bands[0][0][p][1], -want[4 - p], 1e-12) << kEnvelopePercentiles[p];
+  }
+}
+
 TEST(SweepTest, ValidateNamesTheProblem) {
   SweepSpec s = ShortSpec();
   EXPECT_EQ(ValidateSweep(s), "");
