@@ -2,9 +2,10 @@
 # Installs what is missing (including Chromium and clang for the browser tests and the fuzzer),
 # builds, and runs every test through ctest:
 #   1. Release build: core unit tests, server integration tests, browser tests (build/)
-#   2. the core and server tests again under AddressSanitizer + UndefinedBehaviorSanitizer
+#   2. the mutation check: every mutation of scripts/mutants.py still applies (--check)
+#   3. the core and server tests again under AddressSanitizer + UndefinedBehaviorSanitizer
 #      (build-asan/), the server tests under ThreadSanitizer (build-tsan/)
-#   3. a bounded 30 s libFuzzer run over the request decoders (build-fuzz/, clang)
+#   4. a bounded 30 s libFuzzer run over the request decoders (build-fuzz/, clang)
 # QUADLAB_TEST_FAST=1 runs step 1 only.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -14,6 +15,13 @@ status=0
 ctest --test-dir build --output-on-failure --timeout 600 || status=1
 
 if [[ "${QUADLAB_TEST_FAST:-0}" != 1 ]]; then
+  # Every mutation of scripts/mutants.py must still apply (seconds, no build). The CI subset
+  # (scripts/mutants.sh --ci --in-place build: mutated in place, rebuilt incrementally in
+  # build/) joins here once its time on 2 cores is measured (docs/testing.md); the full list:
+  # scripts/mutants.sh.
+  echo "== mutation check: every mutation still applies"
+  scripts/mutants.sh --check || status=1
+
   echo "== AddressSanitizer + UndefinedBehaviorSanitizer: core and server tests"
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADLAB_SANITIZE=ON \
         -DQUADLAB_BENCH=OFF >/dev/null
