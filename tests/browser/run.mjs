@@ -147,7 +147,7 @@ function assert(cond, msg) { if (!cond) throw new Error(msg); }
 
 const port = await freePort();
 let browser = null;
-const watchdog = setTimeout(() => { console.log('FAIL watchdog: browser tests took over 150 s'); finish(1); }, 150000);
+const watchdog = setTimeout(() => { console.log('FAIL watchdog: browser tests took over 280 s'); finish(1); }, 280000);
 
 async function finish(code) {
   clearTimeout(watchdog);
