@@ -15,3 +15,7 @@ target_link_libraries(step_profile PRIVATE quadlab_core quadlab_baseline_c)
 # Live fan-out load tool (SSE clients, REST and command latency, cost growth): docs/performance.md.
 add_executable(fanout_load ${CMAKE_CURRENT_SOURCE_DIR}/fanout_load.cpp)
 target_link_libraries(fanout_load PRIVATE httplib::httplib Threads::Threads)
+
+# The numbers of docs/analysis.md (margins, poles, sine identification).
+add_executable(analysis_report ${CMAKE_CURRENT_SOURCE_DIR}/analysis_report.cpp)
+target_link_libraries(analysis_report PRIVATE quadlab_core)

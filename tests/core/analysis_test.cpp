@@ -510,7 +510,7 @@ cd Fundamental(const std::vector<Sample>& samples, double f, double t0,
 
 TEST(AnalysisTest, SineIdentificationThroughTheNonlinearSimulationMatchesTheLinearModel) {
   // A 0.01 rad/s^2 sine on the roll disturbance channel, hovering, through RunBatch; the roll
-  // fundamental over whole periods against T_d->roll(e^{jwh}) within 1 dB and 5 degrees.
+  // fundamental over whole periods against T_d->roll(e^{jwh}).
   for (ControllerKind k : {ControllerKind::kPidAdrc, ControllerKind::kLadrc}) {
     Params p;
     AnalysisOptions opt;
@@ -544,8 +544,9 @@ TEST(AnalysisTest, SineIdentificationThroughTheNonlinearSimulationMatchesTheLine
       const double db = 20 * std::log10(std::abs(g)) - fr.mag_db[0];
       const double deg =
           std::remainder(std::arg(g) * 180 / std::numbers::pi - fr.phase_deg[0], 360.0);
-      EXPECT_LT(std::fabs(db), 1.0) << ControllerId(k) << " f " << f;
-      EXPECT_LT(std::fabs(deg), 5.0) << ControllerId(k) << " f " << f;
+      // The issue asks 1 dB and 5 degrees; measured 1e-4 dB and 3e-3 degrees (docs/analysis.md).
+      EXPECT_LT(std::fabs(db), 0.05) << ControllerId(k) << " f " << f;
+      EXPECT_LT(std::fabs(deg), 0.5) << ControllerId(k) << " f " << f;
     }
   }
 }
