@@ -76,14 +76,15 @@ void SimStep(benchmark::State& st, ControllerKind kind, const char* scenario) {
   if (sim.diverged()) st.SkipWithError(sim.divergence_reason().c_str());
 }
 
-// A whole 20 s run through RunBatch (construction, 2001 samples, metrics), one vehicle.
+// A whole 20 s run through RunBatch (construction, 2001 samples, metrics), one vehicle; without
+// the counterfactual twin (which doubles a run that has a disturbance onset, e.g. paper-4.2).
 void Run20s(benchmark::State& st, ControllerKind kind, const char* scenario) {
   SimConfig cfg;
   cfg.scenario = scenario;
   cfg.controllers = {kind};
   for (auto _ : st) {
     Simulation sim(cfg);
-    auto res = RunBatch(sim, 20.0);
+    auto res = RunBatch(sim, 20.0, false);
     benchmark::DoNotOptimize(res.data());
   }
   st.SetItemsProcessed(st.iterations() * kFlightSteps);  // items/s = steps/s

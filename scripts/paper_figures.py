@@ -22,9 +22,11 @@ def load(path):
     data = {}
     with open(path, newline="") as f:
         for row in csv.DictReader(f):
+            if row.get("status"):  # the closing row of a vehicle that failed: no sample
+                continue
             d = data.setdefault(row["controller"], {})
             for k, v in row.items():
-                if k == "controller":
+                if k in ("controller", "status", "reason"):
                     continue
                 d.setdefault(k, []).append(float(v) if v != "" else math.nan)
     return data

@@ -92,6 +92,7 @@ Result<Json> RunSimulateSweep(const SimulateSpec& spec, unsigned threads) {
   s.seeds = w.seeds;
   s.ranges = UncertaintyRanges{w.mass, w.inertia, w.drag, w.disturbance};
   s.envelope_period = w.envelope_period;
+  s.counterfactual = w.counterfactual;
   s.envelope_columns = w.envelope_columns;
   if (const std::string e = ValidateSweep(s); !e.empty())
     return MakeError(422, "invalid", "sweep: " + e, "sweep");

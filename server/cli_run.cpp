@@ -51,7 +51,15 @@ percentiles, and percentile envelopes of x, y, z, roll, pitch, yaw):
   --uncertainty SPEC     relative half-widths drawn per run, e.g.
                          mass=0.1,inertia=0.2,drag=0.5,disturbance=0.2 (each in [0, 0.5])
   --threads N            worker threads (default: all cores)
-Exit status: 0 ok, 1 the run diverged, 2 bad arguments.
+  --counterfactual       also run each member without its last disturbance onset, for the
+                         counterfactual peak_deviation / recovery_time (twice the cost; without
+                         it the sweep reports onset_peak_deviation / onset_recovery_time)
+A single run always measures the disturbance counterfactually: peak_dev and recov_s are the run
+minus the same run without the disturbance of the last onset; peak_err and err_rec_s are the raw
+|ref - y| figures, residual settling included (docs/model.md §7).
+Exit status: 0 ok, 1 some vehicle failed (diverged, or ran away: left the box of limits.box
+metres around the reference or tilted past limits.tilt; the others fly on), 2 bad arguments.
+A sweep exits 0 and flags each failed member ("failed": true).
 )";
 
 double ParseNumber(const std::string& opt, const std::string& s) {
@@ -85,18 +93,25 @@ std::string Cell(double v) {
 }
 
 void PrintMetricsTable(std::FILE* f, const std::vector<SeriesResult>& results) {
-  std::fprintf(f, "%-9s %-6s %8s %9s %10s %11s %9s %9s %10s %9s %9s\n", "vehicle", "axis", "rise_s",
-               "settle_s", "overshoot%", "ss_error", "iae", "tv", "effort", "peak_dev", "recov_s");
+  std::fprintf(f, "%-9s %-6s %8s %9s %10s %11s %9s %9s %10s %9s %9s %9s %9s\n", "vehicle", "axis",
+               "rise_s", "settle_s", "overshoot%", "ss_error", "iae", "tv", "effort", "peak_dev",
+               "recov_s", "peak_err", "err_rec_s");
   for (const auto& r : results) {
     for (int a = 0; a < 6; ++a) {
       const AxisMetrics& m = r.metrics[a];
-      std::fprintf(f, "%-9s %-6s %8s %9s %10s %11s %9s %9s %10s %9s %9s\n",
+      std::fprintf(f, "%-9s %-6s %8s %9s %10s %11s %9s %9s %10s %9s %9s %9s %9s\n",
                    std::string(ControllerId(r.kind)).c_str(), std::string(kAxisNames[a]).c_str(),
                    Cell(m.rise_time).c_str(), Cell(m.settling_time).c_str(),
                    Cell(m.overshoot).c_str(), Cell(m.steady_state_error).c_str(),
                    Cell(m.iae).c_str(), Cell(m.tv).c_str(), Cell(m.effort).c_str(),
-                   Cell(m.peak_deviation).c_str(), Cell(m.recovery_time).c_str());
+                   Cell(m.peak_deviation).c_str(), Cell(m.recovery_time).c_str(),
+                   Cell(m.peak_error).c_str(), Cell(m.error_recovery_time).c_str());
     }
+    if (r.failure.failed())
+      std::fprintf(f, "%-9s %s (metrics up to t = %g s): %s\n",
+                   std::string(ControllerId(r.kind)).c_str(),
+                   std::string(VehicleStatusId(r.failure.status)).c_str(), r.failure.t,
+                   r.failure.reason.c_str());
   }
 }
 
@@ -136,6 +151,7 @@ int Run(const std::vector<std::string>& args) {
   unsigned threads = 0;
   UncertaintyRanges ranges;
   bool sweep = false;
+  bool counterfactual = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> std::string {
@@ -214,6 +230,8 @@ int Run(const std::vector<std::string>& args) {
       if (n < 1 || n > 256 || n != std::floor(n))
         throw UsageError("--threads must be an integer in [1, 256]");
       threads = static_cast<unsigned>(n);
+    } else if (a == "--counterfactual") {
+      counterfactual = true;
     } else if (a == "--uncertainty") {
       for (const std::string& kv : Split(value(), ',')) {
         const auto eq = kv.find('=');
@@ -254,6 +272,7 @@ int Run(const std::vector<std::string>& args) {
     if (grid.size() > 1 || !grid[0].empty()) spec.param_sets = grid;
     spec.seeds = seeds;
     spec.ranges = ranges;
+    spec.counterfactual = counterfactual;
     if (spec.seeds == 0 &&
         (ranges.mass > 0 || ranges.inertia > 0 || ranges.drag > 0 || ranges.disturbance > 0))
       throw UsageError("--uncertainty needs --seeds N");
@@ -268,12 +287,11 @@ int Run(const std::vector<std::string>& args) {
     const Json j = SweepToJson(spec, members, env);
     std::FILE* table = stdout;
     if (!out.empty() && !WriteOutput(out, j.dump(), &table)) return 2;
-    std::size_t diverged = 0;
-    for (const auto& m : members) diverged += !m.divergence.empty();
+    std::size_t diverged = 0;  // members with a failed vehicle (diverged or runaway)
+    for (const auto& m : members) diverged += m.failed();
     if (!quiet) {
       std::fprintf(
-          table,
-          "sweep: %zu runs of %s, %g s each, in %.2f s wall (%.1f M steps/s); %zu diverged\n",
+          table, "sweep: %zu runs of %s, %g s each, in %.2f s wall (%.1f M steps/s); %zu failed\n",
           members.size(), cfg.scenario.c_str(), spec.duration, wall,
           static_cast<double>(members.size()) * spec.duration / cfg.dt *
               static_cast<double>(cfg.controllers.size()) / wall / 1e6,
@@ -288,11 +306,16 @@ int Run(const std::vector<std::string>& args) {
             ps += (ps.empty() ? "" : " ") + k + "=" + Cell(v);
           for (std::size_t v = 0; v < m.metrics.size(); ++v) {
             const auto& mm = m.metrics[v];
-            std::fprintf(table, "%-5zu %-9s %-40s %9s %9s %9s %9s %9s%s\n", m.set,
-                         std::string(ControllerId(cfg.controllers[v])).c_str(), ps.c_str(),
-                         Cell(mm[0].settling_time).c_str(), Cell(mm[0].overshoot).c_str(),
-                         Cell(mm[1].settling_time).c_str(), Cell(mm[2].settling_time).c_str(),
-                         Cell(mm[5].overshoot).c_str(), m.divergence.empty() ? "" : "  diverged");
+            std::fprintf(
+                table, "%-5zu %-9s %-40s %9s %9s %9s %9s %9s%s\n", m.set,
+                std::string(ControllerId(cfg.controllers[v])).c_str(), ps.c_str(),
+                Cell(mm[0].settling_time).c_str(), Cell(mm[0].overshoot).c_str(),
+                Cell(mm[1].settling_time).c_str(), Cell(mm[2].settling_time).c_str(),
+                Cell(mm[5].overshoot).c_str(),
+                v < m.failures.size() && m.failures[v].failed()
+                    ? (std::string("  ") + std::string(VehicleStatusId(m.failures[v].status)))
+                          .c_str()
+                    : "");
           }
         }
         return 0;
@@ -343,8 +366,12 @@ int Run(const std::vector<std::string>& args) {
                  static_cast<unsigned long long>(cfg.seed), cfg.dt);
     PrintMetricsTable(table, results);
   }
-  if (sim->diverged()) {
-    std::fprintf(stderr, "quadlab run: diverged: %s\n", sim->divergence_reason().c_str());
+  if (sim->any_failed()) {  // a runaway counts as a failure, like a divergence
+    for (const auto& r : results)
+      if (r.failure.failed()) std::fprintf(stderr, "quadlab run: %s\n", r.failure.reason.c_str());
+    if (sim->status() == RunStatus::kPartial)
+      std::fprintf(stderr, "quadlab run: partial: %zu of %zu vehicles failed, the others flew on\n",
+                   sim->failed_count(), results.size());
     return 1;
   }
   return 0;

@@ -239,9 +239,21 @@ Json Num(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 // ---------------------------------------------------------------------------------------------
 
 const std::vector<std::string>& MetricNames() {
-  static const std::vector<std::string> names = {
-      "rise_time", "settling_time", "overshoot", "steady_state_error", "iae",          "ise",
-      "itae",      "effort",        "tv",        "peak_deviation",     "recovery_time"};
+  static const std::vector<std::string> names = {"rise_time",
+                                                 "settling_time",
+                                                 "overshoot",
+                                                 "steady_state_error",
+                                                 "iae",
+                                                 "ise",
+                                                 "itae",
+                                                 "effort",
+                                                 "tv",
+                                                 "peak_deviation",
+                                                 "recovery_time",
+                                                 "peak_error",
+                                                 "error_recovery_time",
+                                                 "onset_peak_deviation",
+                                                 "onset_recovery_time"};
   return names;
 }
 
@@ -256,7 +268,11 @@ Json AxisMetricsToJson(const AxisMetrics& m) {
               {"effort", Num(m.effort)},
               {"tv", Num(m.tv)},
               {"peak_deviation", Num(m.peak_deviation)},
-              {"recovery_time", Num(m.recovery_time)}};
+              {"recovery_time", Num(m.recovery_time)},
+              {"peak_error", Num(m.peak_error)},
+              {"error_recovery_time", Num(m.error_recovery_time)},
+              {"onset_peak_deviation", Num(m.onset_peak_deviation)},
+              {"onset_recovery_time", Num(m.onset_recovery_time)}};
 }
 
 Json MetricsToJson(const std::array<AxisMetrics, 6>& m) {
@@ -277,7 +293,13 @@ BatchMeta MetaOf(const Simulation& sim, double duration) {
   m.sample_period = sim.sample_period();
   m.seed = sim.config().seed;
   m.divergence = sim.divergence_reason();
+  m.status = sim.status();
   return m;
+}
+
+void AddFailureJson(Json& vehicle, const VehicleFailure& f) {
+  vehicle["status"] = std::string(VehicleStatusId(f.status));
+  vehicle["failure"] = f.failed() ? Json{{"t", Num(f.t)}, {"reason", f.reason}} : Json(nullptr);
 }
 
 std::string EncodeSeriesJson(const std::vector<SeriesResult>& runs, const BatchMeta& meta) {
@@ -291,7 +313,7 @@ std::string EncodeSeriesJson(const std::vector<SeriesResult>& runs, const BatchM
                {"dt", Num(meta.dt)},
                {"sample_period", Num(meta.sample_period)},
                {"seed", meta.seed},
-               {"status", meta.divergence.empty() ? "ok" : "diverged"},
+               {"status", std::string(RunStatusId(meta.status))},
                {"reason", meta.divergence.empty() ? Json(nullptr) : Json(meta.divergence)},
                {"columns", cols}};
   // Write the head object without its closing brace, then the (large) vehicles array by hand.
@@ -304,7 +326,14 @@ std::string EncodeSeriesJson(const std::vector<SeriesResult>& runs, const BatchM
     if (v) out += ',';
     out += "{\"controller\":\"";
     out += ControllerId(r.kind);
-    out += "\",\"series\":{";
+    out += "\",";
+    {
+      Json f = Json::object();
+      AddFailureJson(f, r.failure);
+      std::string fs = f.dump(-1, ' ', false, Json::error_handler_t::replace);
+      out.append(fs, 1, fs.size() - 2);  // "status":...,"failure":...
+    }
+    out += ",\"series\":{";
     for (std::size_t c = 0; c < cols.size(); ++c) {
       if (c) out += ',';
       out += '"';
@@ -335,7 +364,7 @@ std::string EncodeSeriesCsv(const std::vector<SeriesResult>& runs) {
     out += cols[c];
     if (c == 0) out += ",controller";
   }
-  out += '\n';
+  out += ",status,reason\n";
   for (const auto& r : runs) {
     const std::string_view id = ControllerId(r.kind);
     for (const auto& s : r.samples) {
@@ -347,7 +376,21 @@ std::string EncodeSeriesCsv(const std::vector<SeriesResult>& runs) {
           out += id;
         }
       }
-      out += '\n';
+      out += ",,\n";
+    }
+    if (r.failure.failed()) {  // the closing row: when and why this vehicle's columns end
+      AppendCsvNumber(out, r.failure.t);
+      out += ',';
+      out += id;
+      out.append(cols.size() - 1, ',');
+      out += ',';
+      out += VehicleStatusId(r.failure.status);
+      out += ",\"";
+      for (char ch : r.failure.reason) {
+        if (ch == '"') out += '"';  // RFC 4180 quoting
+        out += ch;
+      }
+      out += "\"\n";
     }
   }
   return out;
@@ -375,6 +418,8 @@ std::string_view StatusId(SessionStatus s) {
       return "paused";
     case SessionStatus::kDiverged:
       return "diverged";
+    case SessionStatus::kPartial:
+      return "partial";
   }
   return "running";
 }
@@ -462,6 +507,8 @@ Json FrameToJson(const Simulation& sim, const FrameMeta& meta,
     const Vehicle& v = vs[i];
     Json vj = Json::object();
     vj["controller"] = std::string(ControllerId(v.kind));
+    AddFailureJson(vj, v.failure);
+    vj["landed"] = v.landed;
     vj["state"] = StateToJson(v.state);
     vj["attitude_ref"] = {{"roll", Num(v.out.roll_ref)},
                           {"pitch", Num(v.out.pitch_ref)},
@@ -789,9 +836,9 @@ namespace {
 Result<SweepRequest> DecodeSweepJson(const Json& j, const SimulateSpec& s,
                                      const DecodeLimits& lim) {
   if (!j.is_object()) return BadType("sweep", "an object");
-  if (auto e =
-          CheckKeys(j, "sweep",
-                    {"param_sets", "seeds", "uncertainty", "envelope_period", "envelope_columns"}))
+  if (auto e = CheckKeys(j, "sweep",
+                         {"param_sets", "seeds", "uncertainty", "envelope_period",
+                          "envelope_columns", "counterfactual"}))
     return *e;
   if (s.reference)
     return MakeError(422, "invalid", "reference cannot be combined with sweep", "reference");
@@ -847,6 +894,11 @@ Result<SweepRequest> DecodeSweepJson(const Json& j, const SimulateSpec& s,
   }
   if (w.param_sets.empty() && w.seeds == 0)
     return MakeError(422, "invalid", "sweep needs param_sets or seeds (or both)", "sweep");
+  {
+    std::optional<bool> cf;
+    if (auto e = ReadBool(j, "sweep", "counterfactual", cf)) return *e;
+    w.counterfactual = cf.value_or(false);
+  }
   if (w.members() > lim.max_sweep_members) {
     return MakeError(422, "out_of_range",
                      "the sweep has " + std::to_string(w.members()) + " members (param_sets x " +
@@ -854,7 +906,8 @@ Result<SweepRequest> DecodeSweepJson(const Json& j, const SimulateSpec& s,
                      "sweep");
   }
   const double cost = static_cast<double>(w.members()) * s.duration *
-                      static_cast<double>(s.config.controllers.size());
+                      static_cast<double>(s.config.controllers.size()) *
+                      (w.counterfactual ? 2.0 : 1.0);  // the twin runs are as dear
   if (cost > lim.max_sweep_seconds) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.0f", lim.max_sweep_seconds);

@@ -78,17 +78,25 @@ struct BatchMeta {
   double dt{0.001};    // physics step (s)
   double sample_period{0.01};
   std::uint64_t seed{1};
-  std::string divergence;  // empty if the run did not diverge
+  std::string divergence;  // the failed vehicles' reasons; empty if none failed
+  RunStatus status{RunStatus::kOk};
 };
 /// The meta of a run of `sim` for `duration` seconds (divergence read from sim).
 BatchMeta MetaOf(const Simulation& sim, double duration);
 
 /// {"scenario","duration","dt","sample_period","seed","status","reason","columns",
-///  "vehicles":[{"controller","series":{col:[...]},"metrics":{axis:{...}}}]}; NaN -> null.
+///  "vehicles":[{"controller","status","failure","series":{col:[...]},"metrics":{axis:{...}}}]};
+/// NaN -> null. status: ok | partial | diverged; a vehicle's status: ok | diverged | runaway,
+/// failure {"t","reason"} or null; a failed vehicle's series end where it failed.
 std::string EncodeSeriesJson(const std::vector<SeriesResult>& runs, const BatchMeta& meta);
-/// One CSV for all vehicles: header `t,controller,x,...` (SampleColumns() with `controller`
-/// after `t`), rows grouped by vehicle, empty cells for NaN, shortest round-trip numbers.
+/// One CSV for all vehicles: header `t,controller,x,...,status,reason` (SampleColumns() with
+/// `controller` after `t`, then status and reason), rows grouped by vehicle, empty cells for
+/// NaN, shortest round-trip numbers. Sample rows leave status and reason empty; a vehicle that
+/// failed gets one closing row after its last sample: t = the failure time, the controller,
+/// empty cells, then its status (diverged | runaway) and the reason.
 std::string EncodeSeriesCsv(const std::vector<SeriesResult>& runs);
+/// {"status": "ok"|"diverged"|"runaway", "failure": {"t","reason"} | null} members of a vehicle.
+void AddFailureJson(Json& vehicle, const VehicleFailure& f);
 
 /// {"rise_time",...,"recovery_time"} of one axis; NaN -> null.
 Json AxisMetricsToJson(const AxisMetrics& m);
@@ -104,7 +112,9 @@ Json SamplesToJson(ControllerKind kind, const std::vector<Sample>& samples);
 // ---------------------------------------------------------------------------------------------
 // Live frames
 
-enum class SessionStatus { kRunning, kPaused, kDiverged };
+/// running | paused | partial (running, some vehicles failed: the others fly on) | diverged
+/// (every vehicle failed).
+enum class SessionStatus { kRunning, kPaused, kDiverged, kPartial };
 std::string_view StatusId(SessionStatus s);
 
 /// Session-level fields of a frame that the simulation does not know.
@@ -203,6 +213,7 @@ struct SweepRequest {
   double mass{0}, inertia{0}, drag{0}, disturbance{0};  // relative half-widths
   double envelope_period{0.1};
   std::vector<std::string> envelope_columns{"x", "y", "z", "roll", "pitch", "yaw"};
+  bool counterfactual{false};  // counterfactual disturbance metrics per member (twice the cost)
   std::size_t members() const {
     return std::max<std::size_t>(1, param_sets.size()) * std::max<std::size_t>(1, seeds);
   }

@@ -185,6 +185,24 @@ Json Schemas() {
         {"params", Ref("ParamPatch")}}}};
   Json metric = Json::object();
   for (const auto& m : MetricNames()) metric[m] = {{"type", "number"}, {"nullable", true}};
+  // The disturbance figures, after the last deterministic disturbance onset t_d (model.md §7).
+  metric["peak_deviation"]["description"] =
+      "counterfactual: max |y - y_undisturbed| after t_d, y_undisturbed the same run without "
+      "the disturbance(s) starting at t_d (noise realisation unchanged). Batch runs "
+      "(/api/simulate, quadlab run) only; sweeps with counterfactual: true; null live.";
+  metric["recovery_time"]["description"] =
+      "counterfactual: from t_d to the last exit of |y - y_undisturbed| from "
+      "metrics.recovery_tol (0 if never left, null if not back by the end). Batch only.";
+  metric["peak_error"]["description"] =
+      "raw: max |ref - y| after t_d, the settling error that was already there included";
+  metric["error_recovery_time"]["description"] =
+      "raw: from t_d to the last exit of |ref - y| from metrics.recovery_tol";
+  metric["onset_peak_deviation"]["description"] =
+      "relative to the error at the onset: max |e(t) - e(t_d)|, e = ref - y. What a live session "
+      "measures (it has no counterfactual), and sweeps without counterfactual: true.";
+  metric["onset_recovery_time"]["description"] =
+      "relative to the error at the onset: from t_d to the last exit of |e(t) - e(t_d)| from "
+      "metrics.recovery_tol";
   Json axis_metrics = Json::object();
   for (auto a : kAxisNames)
     axis_metrics[std::string(a)] = {{"type", "object"}, {"properties", metric}};
@@ -247,7 +265,31 @@ Json Schemas() {
         {"envelope_columns",
          {{"type", "array"},
           {"items", {{"type", "string"}}},
-          {"default", {"x", "y", "z", "roll", "pitch", "yaw"}}}}}}};
+          {"default", {"x", "y", "z", "roll", "pitch", "yaw"}}}},
+        {"counterfactual",
+         {{"type", "boolean"},
+          {"default", false},
+          {"description",
+           "also run each member without its last disturbance onset, for the counterfactual "
+           "peak_deviation / recovery_time (counts twice against the cost limit); without it "
+           "the summary has onset_peak_deviation / onset_recovery_time"}}}}}};
+  const Json vehicle_status = StringEnum(
+      {"ok", "diverged", "runaway"},
+      "diverged: non-finite or absurd state; runaway: left the box of limits.box m around the "
+      "reference or tilted past limits.tilt. A failed vehicle's series end at failure.t.");
+  const Json failure = {
+      {"type", "object"},
+      {"nullable", true},
+      {"properties",
+       {{"t", {{"type", "number"}, {"description", "sim time of the failure (s)"}}},
+        {"reason", {{"type", "string"}}}}}};
+  const Json session_status = StringEnum(
+      {"running", "paused", "partial", "diverged"},
+      "partial: running, some vehicles failed (diverged or ran away), the others fly on; "
+      "diverged: every vehicle failed");
+  const Json run_status = StringEnum(
+      {"ok", "partial", "diverged"},
+      "partial: some vehicles failed and the others flew on; diverged: every vehicle failed");
   Json member = {{"type", "object"},
                  {"properties",
                   {{"index", {{"type", "integer"}}},
@@ -257,7 +299,10 @@ Json Schemas() {
                     {{"type", "object"},
                      {"description", "the drawn plant.dm / plant.dI / plant.dK"},
                      {"additionalProperties", {{"type", "number"}}}}},
-                   {"status", StringEnum({"ok", "diverged"}, "")},
+                   {"status", run_status},
+                   {"failed",
+                    {{"type", "boolean"},
+                     {"description", "some vehicle of this member diverged or ran away"}}},
                    {"reason", {{"type", "string"}, {"nullable", true}}},
                    {"vehicles",
                     {{"type", "array"},
@@ -265,6 +310,8 @@ Json Schemas() {
                       {{"type", "object"},
                        {"properties",
                         {{"controller", {{"type", "string"}}},
+                         {"status", vehicle_status},
+                         {"failure", failure},
                          {"metrics", {{"type", "object"}, {"properties", axis_metrics}}}}}}}}}}}};
   Json summary_row = {{"type", "object"},
                       {"properties",
@@ -327,28 +374,43 @@ Json Schemas() {
            "reset only if nobody uses the session: never changed by a request, no other event "
            "stream, no read in the last 10 s; the answer's \"reset\" says whether it did (the "
            "page restarts an untouched default session this way)"}}}}}};
-  sc["Status"] = {{"type", "object"},
-                  {"properties",
-                   {{"session", {{"type", "string"}}},
-                    {"status", StringEnum({"running", "paused", "diverged"}, "")},
-                    {"reason", {{"type", "string"}, {"nullable", true}}},
-                    {"t", {{"type", "number"}}},
-                    {"time_scale", {{"type", "number"}}},
-                    {"seq", {{"type", "integer"}}},
-                    {"reset", {{"type", "boolean"}, {"description", "with if_unused only"}}}}}};
+  sc["Status"] = {
+      {"type", "object"},
+      {"properties",
+       {{"session", {{"type", "string"}}},
+        {"status", session_status},
+        {"event", StringEnum({"diverged", "vehicle_failed", "pause", "resume", "reset", "step",
+                              "load", "time_scale"},
+                             "SSE status events: why it was sent (vehicle_failed: one more "
+                             "vehicle failed, the others fly on)")},
+        {"reason", {{"type", "string"}, {"nullable", true}}},
+        {"vehicles",
+         {{"type", "array"},
+          {"items",
+           {{"type", "object"},
+            {"properties",
+             {{"controller", {{"type", "string"}}},
+              {"status", vehicle_status},
+              {"failure", failure}}}}}}},
+        {"t", {{"type", "number"}}},
+        {"time_scale", {{"type", "number"}}},
+        {"seq", {{"type", "integer"}}},
+        {"reset", {{"type", "boolean"}, {"description", "with if_unused only"}}}}}};
   Json columns = Json::object();
   for (const auto& c : SampleColumns())
     columns[c] = {{"type", "array"}, {"items", {{"type", "number"}, {"nullable", true}}}};
   sc["Series"] = {
       {"type", "object"},
-      {"description", "Batch result or history; CSV with ?format=csv (columns t,controller,...)"},
+      {"description",
+       "Batch result or history; CSV with ?format=csv (columns t,controller,...,status,reason; a "
+       "failed vehicle's rows end with a closing row t = failure time, status, reason)"},
       {"properties",
        {{"scenario", {{"type", "string"}}},
         {"duration", {{"type", "number"}}},
         {"dt", {{"type", "number"}}},
         {"sample_period", {{"type", "number"}}},
         {"seed", {{"type", "integer"}}},
-        {"status", StringEnum({"ok", "diverged"}, "")},
+        {"status", run_status},
         {"reason", {{"type", "string"}, {"nullable", true}}},
         {"columns", {{"type", "array"}, {"items", {{"type", "string"}}}}},
         {"vehicles",
@@ -357,6 +419,8 @@ Json Schemas() {
            {{"type", "object"},
             {"properties",
              {{"controller", {{"type", "string"}}},
+              {"status", vehicle_status},
+              {"failure", failure},
               {"series", {{"type", "object"}, {"properties", columns}}},
               {"metrics", {{"type", "object"}, {"properties", axis_metrics}}}}}}}}}}}};
   sc["Frame"] = {{"type", "object"},
@@ -365,14 +429,29 @@ Json Schemas() {
                   {{"session", {{"type", "string"}}},
                    {"seq", {{"type", "integer"}}},
                    {"t", {{"type", "number"}}},
-                   {"status", StringEnum({"running", "paused", "diverged"}, "")},
+                   {"status", session_status},
                    {"reason", {{"type", "string"}, {"nullable", true}}},
                    {"time_scale", {{"type", "number"}}},
                    {"rtf", {{"type", "number"}}},
                    {"scenario", {{"type", "string"}}},
                    {"sample_period", {{"type", "number"}}},
                    {"reference", Ref("Reference")},
-                   {"vehicles", {{"type", "array"}, {"items", {{"type", "object"}}}}},
+                   {"vehicles",
+                    {{"type", "array"},
+                     {"items",
+                      {{"type", "object"},
+                       {"description",
+                        "controller, status, failure, landed, state, attitude_ref, input, "
+                        "disturbance, internals, metrics (docs/api.md)"},
+                       {"properties",
+                        {{"controller", {{"type", "string"}}},
+                         {"status", vehicle_status},
+                         {"failure", failure},
+                         {"landed",
+                          {{"type", "boolean"},
+                           {"description",
+                            "on the ground plane (plant.ground = 1); always false without it"}}},
+                         {"metrics", {{"type", "object"}, {"properties", axis_metrics}}}}}}}}},
                    {"disturbances", {{"type", "array"}, {"items", {{"type", "object"}}}}},
                    {"samples", {{"type", "array"}, {"items", {{"type", "object"}}}}}}}};
   return sc;

@@ -218,24 +218,32 @@ void Session::WakeLocked() {
 
 SessionStatus Session::StatusLocked() const {
   if (sim_->diverged()) return SessionStatus::kDiverged;
-  return paused_ ? SessionStatus::kPaused : SessionStatus::kRunning;
+  if (paused_) return SessionStatus::kPaused;
+  return sim_->any_failed() ? SessionStatus::kPartial : SessionStatus::kRunning;
 }
 
 void Session::AdvanceLocked(std::int64_t steps) {
   for (std::int64_t k = 0; k < steps && !sim_->diverged(); ++k) {
     if (sim_->Step()) RecordSamplesLocked();
-  }
-  if (sim_->diverged() && !was_diverged_) {
-    was_diverged_ = true;
-    rtf_ = 0;
-    dirty_ = true;
-    PublishStatusLocked("diverged");
+    if (sim_->failed_count() != failed_seen_) {
+      // A vehicle failed (diverged or ran away): one status event per failure, at once.
+      failed_seen_ = sim_->failed_count();
+      dirty_ = true;
+      if (sim_->diverged()) {
+        was_diverged_ = true;
+        rtf_ = 0;
+        PublishStatusLocked("diverged");
+      } else {
+        PublishStatusLocked("vehicle_failed");
+      }
+    }
   }
 }
 
 void Session::RecordSamplesLocked() {
   const std::size_t nv = sim_->vehicles().size();
   for (std::size_t i = 0; i < nv; ++i) {
+    if (sim_->vehicles()[i].failed()) continue;  // its history ends where it failed
     Sample s = sim_->MakeSample(i);
     auto& p = pending_[i];
     if (p.size() >= 4096) p.erase(p.begin(), p.begin() + 2048);  // bounded (long "step")
@@ -253,7 +261,8 @@ FrameMeta Session::MetaLocked() const {
   m.status = StatusLocked();
   m.reason = sim_->divergence_reason();
   m.time_scale = time_scale_;
-  m.rtf = StatusLocked() == SessionStatus::kRunning ? rtf_ : 0.0;
+  const SessionStatus st = StatusLocked();
+  m.rtf = st == SessionStatus::kRunning || st == SessionStatus::kPartial ? rtf_ : 0.0;
   m.realtime = realtime_;
   return m;
 }
@@ -273,9 +282,16 @@ void Session::PublishFrameLocked() {
 
 Json Session::StatusJsonLocked() const {
   const SessionStatus st = StatusLocked();
+  Json vehicles = Json::array();
+  for (const Vehicle& v : sim_->vehicles()) {
+    Json vj = {{"controller", std::string(ControllerId(v.kind))}};
+    AddFailureJson(vj, v.failure);
+    vehicles.push_back(std::move(vj));
+  }
   return Json{{"session", id_},
               {"status", std::string(StatusId(st))},
-              {"reason", sim_->diverged() ? Json(sim_->divergence_reason()) : Json(nullptr)},
+              {"reason", sim_->any_failed() ? Json(sim_->divergence_reason()) : Json(nullptr)},
+              {"vehicles", std::move(vehicles)},
               {"t", Num(sim_->time())},
               {"time_scale", Num(time_scale_)},
               {"realtime", realtime_},
@@ -304,6 +320,7 @@ void Session::ResetHistoryLocked() {
       std::max(1.0, std::ceil(opt_.history_seconds / sim_->sample_period())));
   budget_ = 0;
   was_diverged_ = false;
+  failed_seen_ = sim_->failed_count();
   dirty_ = true;
   // The sample at t = 0, so that history and plots start at the start.
   if (sim_->step_index() == 0) {
@@ -503,6 +520,7 @@ std::vector<SeriesResult> Session::History(double since, BatchMeta* meta) const 
                                [](double t, const Sample& s) { return t < s.t; });
     r.samples.assign(it, h.end());
     for (int a = 0; a < 6; ++a) r.metrics[a] = sim_->Metrics(i, a);
+    r.failure = vs[i].failure;
     out.push_back(std::move(r));
   }
   if (meta) *meta = MetaOf(*sim_, sim_->time());

@@ -143,8 +143,9 @@ class Session {
   bool paused_{false};
   bool realtime_{true};
   bool was_diverged_{false};
-  bool dirty_{true};  // something changed: publish a frame even when paused
-  bool wake_{false};  // a command came: publish the next frame now, not at the next tick
+  std::size_t failed_seen_{0};  // failed vehicles already announced by a status event
+  bool dirty_{true};            // something changed: publish a frame even when paused
+  bool wake_{false};            // a command came: publish the next frame now, not at the next tick
   double time_scale_{1};
   double rtf_{0};
   double budget_{0};  // sim seconds owed to the wall clock

@@ -54,6 +54,7 @@ Json SweepToJson(const SweepSpec& spec, const std::vector<SweepMember>& members,
   j["scenario"] = spec.config.scenario;
   j["duration"] = Num(spec.duration);
   j["size"] = members.size();
+  j["counterfactual"] = spec.counterfactual;
   Json controllers = Json::array();
   for (ControllerKind k : spec.config.controllers) controllers.push_back(ControllerId(k));
   j["controllers"] = controllers;
@@ -67,12 +68,16 @@ Json SweepToJson(const SweepSpec& spec, const std::vector<SweepMember>& members,
     Json drawn = Json::object();
     for (const auto& [k, v] : m.drawn) drawn[k] = Num(v);
     jm["drawn"] = drawn;
-    jm["status"] = m.divergence.empty() ? "ok" : "diverged";
+    jm["status"] = std::string(RunStatusId(m.status));
+    jm["failed"] = m.failed();  // some vehicle diverged or ran away
     jm["reason"] = m.divergence.empty() ? Json(nullptr) : Json(m.divergence);
     Json per = Json::array();
-    for (std::size_t v = 0; v < m.metrics.size(); ++v)
-      per.push_back({{"controller", ControllerId(spec.config.controllers[v])},
-                     {"metrics", MetricsToJson(m.metrics[v])}});
+    for (std::size_t v = 0; v < m.metrics.size(); ++v) {
+      Json jv = {{"controller", ControllerId(spec.config.controllers[v])}};
+      AddFailureJson(jv, v < m.failures.size() ? m.failures[v] : VehicleFailure{});
+      jv["metrics"] = MetricsToJson(m.metrics[v]);
+      per.push_back(std::move(jv));
+    }
     jm["vehicles"] = per;
     ms.push_back(std::move(jm));
   }
@@ -80,18 +85,24 @@ Json SweepToJson(const SweepSpec& spec, const std::vector<SweepMember>& members,
 
   // Distribution of the main metrics over the members.
   Json summary = Json::array();
-  const char* names[] = {"settling_time", "overshoot", "iae", "peak_deviation", "recovery_time"};
+  // The disturbance figures: counterfactual when the sweep asked for it, else onset-relative
+  // (each under its own name).
+  using M = double AxisMetrics::*;
+  const std::pair<const char*, M> cf_names[] = {{"peak_deviation", &AxisMetrics::peak_deviation},
+                                                {"recovery_time", &AxisMetrics::recovery_time}};
+  const std::pair<const char*, M> onset_names[] = {
+      {"onset_peak_deviation", &AxisMetrics::onset_peak_deviation},
+      {"onset_recovery_time", &AxisMetrics::onset_recovery_time}};
+  std::vector<std::pair<const char*, M>> names = {{"settling_time", &AxisMetrics::settling_time},
+                                                  {"overshoot", &AxisMetrics::overshoot},
+                                                  {"iae", &AxisMetrics::iae}};
+  for (const auto& n : spec.counterfactual ? cf_names : onset_names) names.push_back(n);
   for (std::size_t v = 0; v < spec.config.controllers.size(); ++v)
     for (int a = 0; a < 6; ++a)
-      for (const char* name : names) {
+      for (const auto& [name, field] : names) {
         std::vector<double> vals;
         for (const SweepMember& m : members) {
-          const AxisMetrics& am = m.metrics[v][a];
-          const double x = std::string_view(name) == "settling_time"    ? am.settling_time
-                           : std::string_view(name) == "overshoot"      ? am.overshoot
-                           : std::string_view(name) == "iae"            ? am.iae
-                           : std::string_view(name) == "peak_deviation" ? am.peak_deviation
-                                                                        : am.recovery_time;
+          const double x = m.metrics[v][a].*field;
           if (std::isfinite(x)) vals.push_back(x);
         }
         if (vals.empty()) continue;

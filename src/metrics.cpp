@@ -23,10 +23,16 @@ void AxisMetricsAccumulator::OnDisturbance(double t) {
   t_dist_ = t;
   peak_ = 0;
   t_out_recovery_ = kNaN;
+  // The error at the onset: that of the last sample (before anything was added, the error of
+  // the segment's start).
+  e_onset_ = std::isnan(e_last_) ? target_ - y0_ : e_last_;
+  onset_peak_ = 0;
+  t_out_onset_ = kNaN;
 }
 
 AxisMetrics AxisMetricsAccumulator::Result() const {
-  AxisMetrics m{kNaN, kNaN, kNaN, kNaN, iae_, ise_, itae_, kNaN, kNaN, kNaN, kNaN};
+  AxisMetrics m{kNaN, kNaN, kNaN, kNaN, iae_, ise_, itae_, kNaN,
+                kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};
   if (std::isfinite(u_last_)) {
     m.effort = effort_;
     m.tv = tv_;
@@ -44,11 +50,17 @@ AxisMetrics AxisMetricsAccumulator::Result() const {
     }
   }
   if (!std::isnan(t_dist_) && !std::isnan(t_last_) && t_last_ >= t_dist_) {
-    m.peak_deviation = peak_;
+    m.peak_error = peak_;
     if (std::isnan(t_out_recovery_)) {
-      m.recovery_time = 0;
+      m.error_recovery_time = 0;
     } else if (t_out_recovery_ < t_last_) {
-      m.recovery_time = t_out_recovery_ - t_dist_;
+      m.error_recovery_time = t_out_recovery_ - t_dist_;
+    }
+    m.onset_peak_deviation = onset_peak_;
+    if (std::isnan(t_out_onset_)) {
+      m.onset_recovery_time = 0;
+    } else if (t_out_onset_ < t_last_) {
+      m.onset_recovery_time = t_out_onset_ - t_dist_;
     }
   }
   return m;

@@ -12,16 +12,24 @@ namespace quadlab {
 struct AxisMetrics {
   double rise_time, settling_time, overshoot, steady_state_error;  // s, s, %, SI
   double iae, ise, itae, effort, tv;                               // error and input integrals
-  double peak_deviation, recovery_time;                            // after the last disturbance
+  // After the last deterministic disturbance onset (docs/model.md §7):
+  double peak_deviation, recovery_time;    // counterfactual: the run minus the same run without
+                                           // that disturbance (batch runs only; else NaN)
+  double peak_error, error_recovery_time;  // raw: |ref - y| itself, residual settling included
+  double onset_peak_deviation, onset_recovery_time;  // relative to the error at the onset
 };
 
 /// Step-response and error metrics of one axis since the last reference change.
 ///  rise_time: 10 % -> 90 % of the step; settling_time: from the segment start to the last exit
 ///  from the band (fraction of the step); overshoot: % of the step beyond the target;
 ///  steady_state_error: ref - y at the latest sample; iae/ise/itae: integrals of |e|, e^2,
-///  (t - t0)|e|; effort: integral of u^2; tv: sum |u_k - u_{k-1}|; peak_deviation: max |e| after
-///  the last disturbance onset; recovery_time: from that onset to the last exit from the
-///  recovery band (0 if never left). Step metrics are NaN when the step is below 1e-9.
+///  (t - t0)|e|; effort: integral of u^2; tv: sum |u_k - u_{k-1}|; after the last disturbance
+///  onset t_d: peak_error = max |e| and error_recovery_time = from t_d to the last exit of |e|
+///  from the recovery band (0 if never left; the raw figures, which count the settling error
+///  that was already there), onset_peak_deviation = max |e - e(t_d)| and onset_recovery_time
+///  likewise for |e - e(t_d)| (relative to the error at the onset: what a live session can
+///  measure). peak_deviation and recovery_time stay NaN here: the counterfactual figures need a
+///  second run (Counterfactual, sim.hpp). Step metrics are NaN when the step is below 1e-9.
 class AxisMetricsAccumulator {
  public:
   /// Starts a new segment at t0 from value y0 towards the set-point `target`.
@@ -54,6 +62,9 @@ class AxisMetricsAccumulator {
     if (!std::isnan(t_dist_)) {
       peak_ = std::max(peak_, ae);
       if (ae > recovery_tol_) t_out_recovery_ = t;
+      const double ad = std::fabs(e - e_onset_);
+      onset_peak_ = std::max(onset_peak_, ad);
+      if (ad > recovery_tol_) t_out_onset_ = t;
     }
     t_last_ = t;
     e_last_ = e;
@@ -78,6 +89,35 @@ class AxisMetricsAccumulator {
   double iae_{0}, ise_{0}, itae_{0}, effort_{0}, tv_{0};
   double u_last_{kNaN};
   double t_dist_{kNaN}, peak_{0}, t_out_recovery_{kNaN};
+  double e_onset_{0}, onset_peak_{0}, t_out_onset_{kNaN};
+};
+
+/// Peak and recovery of a deviation signal d(t) (the run minus its counterfactual) after an
+/// onset at t_on: peak = max |d|, recovery = from t_on to the last exit of |d| from the band
+/// (0 if never left, NaN if still out at the last sample).
+class DeviationAccumulator {
+ public:
+  void Start(double t_on, double tol) {
+    *this = DeviationAccumulator{};
+    t_on_ = t_on;
+    tol_ = tol;
+  }
+  void Add(double t, double d) {
+    const double ad = std::fabs(d);
+    if (!(ad <= peak_)) peak_ = ad;  // NaN propagates
+    if (!(ad <= tol_)) t_out_ = t;
+    t_last_ = t;
+  }
+  double peak() const { return std::isnan(t_last_) ? kNaN : peak_; }
+  double recovery() const {
+    if (std::isnan(t_last_)) return kNaN;
+    if (std::isnan(t_out_)) return 0;
+    return t_out_ < t_last_ ? t_out_ - t_on_ : kNaN;
+  }
+
+ private:
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  double t_on_{kNaN}, tol_{0.0175}, peak_{0}, t_out_{kNaN}, t_last_{kNaN};
 };
 
 }  // namespace quadlab

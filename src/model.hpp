@@ -49,7 +49,18 @@ struct PlantParams {
   double rotor_limits{0};  // 1: saturate through the X-frame rotor allocation
   double f_max{15.0};      // maximum thrust of one rotor (N), used when rotor_limits = 1
   double c_yaw{0.05};  // rotor drag-to-thrust ratio (m): yaw moment = c_yaw * (F1 - F2 + F3 - F4)
+  double ground{0};    // 1: a ground plane at z = 0 (no penetration, no velocity into it)
 };
+
+/// The ground contact of one step when pp.ground is set: a state at or below z = 0 is put on
+/// the plane (z = 0) and its velocity into the ground (vz < 0) is zeroed. Returns true if the
+/// vehicle is on the ground (landed) after the step; always false without a ground.
+inline bool ApplyGround(const PlantParams& pp, State& s) {
+  if (pp.ground == 0 || s.z > 0) return false;
+  s.z = 0;
+  if (s.vz < 0) s.vz = 0;
+  return true;
+}
 
 /// cos(phi) * cos(theta) (physical) or cos(phi) * cos(psi) (paper's literal Eq. 1): the factor
 /// by which U1 acts on z. Plant and controllers use the same function.

@@ -139,6 +139,10 @@ std::vector<ParamInfo> Build() {
   Add(v, "plant.rotor_limits", pl, "rotor thrust limits", "", 0, 1, 1, 0,
       "1: saturate the inputs through the X-frame rotor allocation (off in the paper).",
       QL_REF(plant.rotor_limits), K::kBool);
+  Add(v, "plant.ground", pl, "ground plane", "", 0, 1, 1, 0,
+      "1: a ground at z = 0: no penetration, the velocity into it zeroed, the vehicle reported "
+      "landed while on it; 0: free space (the paper).",
+      QL_REF(plant.ground), K::kBool);
   Add(v, "plant.f_max", pl, "max rotor thrust", "N", 1, 100, 0.5, 15,
       "Thrust limit of one rotor when rotor limits are on.", QL_REF(plant.f_max));
   Add(v, "plant.c_yaw", pl, "rotor drag/thrust", "m", 0.001, 1, 0.001, 0.05,
@@ -213,6 +217,14 @@ std::vector<ParamInfo> Build() {
   AddAttPidAxis<1>(v);
   AddAttPidAxis<2>(v);
 
+  Add(v, "limits.box", "Failure limits", "runaway box", "m", 0.1, 10000, 0.1, 1000,
+      "A vehicle farther than this from the reference on x, y or z is a runaway: it counts as "
+      "failed and stops; the others fly on.",
+      QL_REF(limits.box));
+  Add(v, "limits.tilt", "Failure limits", "tilt limit", "rad", 0.1, 3.1416, 0.01, 1.5708,
+      "A vehicle whose roll or pitch exceeds this (90 deg) is a runaway: it counts as failed "
+      "and stops; the others fly on.",
+      QL_REF(limits.tilt));
   Add(v, "metrics.band", "Metrics", "settling band", "", 0.001, 0.2, 0.001, 0.02,
       "Settling band as a fraction of the step (2 %).", QL_REF(metrics.band));
   Add(v, "metrics.recovery_tol", "Metrics", "recovery band", "SI", 0.0001, 1, 0.0001, 0.0175,

@@ -63,6 +63,14 @@ struct AttPidAxisParams {
   double u_max{100};  // output limit (rad/s^2)
 };
 
+/// When a vehicle counts as failed although its numbers are still finite (a runaway): it left
+/// the box of +/- box metres around the reference on some axis, or its roll or pitch exceeded
+/// tilt. A failed vehicle stops there; the others fly on.
+struct FailureLimits {
+  double box{1000};     // m
+  double tilt{1.5708};  // rad (90 deg)
+};
+
 struct MetricsParams {
   double band{0.02};            // settling band, fraction of the step
   double recovery_tol{0.0175};  // recovery band after a disturbance (absolute, SI: rad or m)
@@ -78,6 +86,7 @@ struct Params {
   std::array<LadrcAxisParams, 3> ladrc{};
   std::array<AttPidAxisParams, 3> att_pid{};
   MetricsParams metrics{};
+  FailureLimits limits{};
 };
 
 enum class ParamKind { kReal, kInteger, kBool };

@@ -66,6 +66,30 @@ std::string Fmt(double v) {
 
 }  // namespace
 
+std::string_view VehicleStatusId(VehicleStatus s) {
+  switch (s) {
+    case VehicleStatus::kOk:
+      return "ok";
+    case VehicleStatus::kDiverged:
+      return "diverged";
+    case VehicleStatus::kRunaway:
+      return "runaway";
+  }
+  return "ok";
+}
+
+std::string_view RunStatusId(RunStatus s) {
+  switch (s) {
+    case RunStatus::kOk:
+      return "ok";
+    case RunStatus::kPartial:
+      return "partial";
+    case RunStatus::kDiverged:
+      return "diverged";
+  }
+  return "ok";
+}
+
 const std::vector<std::string>& SampleColumns() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> n;
@@ -104,6 +128,7 @@ void Simulation::Reset() {
   k_ = 0;
   to_sample_ = sample_every_;
   divergence_.clear();
+  failed_ = 0;
   ref_.start = 0;  // a path restarts with the run
   dist_.Rewind();  // the same disturbances (and noise realisation) from t = 0
   for (Vehicle& v : vehicles_) {
@@ -113,6 +138,8 @@ void Simulation::Reset() {
     v.out.yaw_ref = ref_.yaw;
     v.dist = Disturbance{};
     v.f_true = {0, 0, 0};
+    v.failure = VehicleFailure{};
+    v.landed = ApplyGround(params_.plant, v.state);
   }
   RestartMetrics();
 }
@@ -163,6 +190,7 @@ bool Simulation::Step() {
   const PlantParams& pp = params_.plant;
   for (std::size_t i = 0; i < vehicles_.size(); ++i) {
     Vehicle& v = vehicles_[i];
+    if (v.failed()) continue;  // frozen where it failed
     // Trig of the attitude once: the controller and the first RK4 stage see the same state.
     const AttitudeTrig tr = TrigOf(v.state);
     v.out = v.controller.Update(params_, v.state, tr, ref, h);
@@ -174,16 +202,17 @@ bool Simulation::Step() {
     for (int a = 0; a < 3; ++a) v.f_true[a] = acc[a] - EsoInputGain(params_, v.kind, a) * ua[a];
     const State next = Rk4Step(pp, v.state, k1, v.out.u, d, h);
     v.dist = d;
-    if (!IsFinite(next)) {
-      divergence_ = "vehicle " + std::to_string(i) + " (" + std::string(ControllerId(v.kind)) +
-                    "): non-finite state at t = " + Fmt(t) + " s";
-      return false;
+    if (!IsFinite(next)) {  // keeps the last finite state
+      Fail(i, VehicleStatus::kDiverged, t, "non-finite state");
+      continue;
     }
     v.state = next;
+    v.landed = ApplyGround(pp, v.state);
   }
   ++k_;
   const double tn = time();
   for (Vehicle& v : vehicles_) {
+    if (v.failed()) continue;  // its metrics end where it failed
     if (onset)
       for (auto& m : v.metrics) m.OnDisturbance(t);
     const State& s = v.state;
@@ -198,15 +227,32 @@ bool Simulation::Step() {
     const double uu[6] = {kNaN, kNaN, u.u1, u.u2, u.u3, u.u4};
     for (int a = 0; a < 6; ++a) v.metrics[a].Add(tn, y[a], e[a], uu[a], h);
   }
-  CheckDivergence();
+  CheckFailures();
   // A countdown instead of k_ % sample_every_ (an integer division every step).
   if (--to_sample_ > 0) return false;
   to_sample_ = sample_every_;
   return true;
 }
 
-void Simulation::CheckDivergence() {
+void Simulation::Fail(std::size_t i, VehicleStatus st, double t, const std::string& what) {
+  Vehicle& v = vehicles_[i];
+  v.failure.status = st;
+  v.failure.t = t;
+  v.failure.reason = "vehicle " + std::to_string(i) + " (" + std::string(ControllerId(v.kind)) +
+                     "): " + std::string(VehicleStatusId(st)) + ": " + what + " at t = " + Fmt(t) +
+                     " s";
+  ++failed_;
+  divergence_.clear();
+  for (const Vehicle& w : vehicles_)
+    if (w.failed()) divergence_ += (divergence_.empty() ? "" : "; ") + w.failure.reason;
+}
+
+void Simulation::CheckFailures() {
+  const double t = time();
+  const Reference r = ref_.At(t);
+  const FailureLimits& fl = params_.limits;
   for (std::size_t i = 0; i < vehicles_.size(); ++i) {
+    if (vehicles_[i].failed()) continue;
     const State& s = vehicles_[i].state;
     const char* what = nullptr;
     if (std::fabs(s.x) > limits_.max_position || std::fabs(s.y) > limits_.max_position ||
@@ -223,11 +269,17 @@ void Simulation::CheckDivergence() {
     else if (std::fabs(s.yaw) > limits_.max_yaw)
       what = "yaw spun beyond 10^4 rad";
     if (what) {
-      divergence_ = "vehicle " + std::to_string(i) + " (" +
-                    std::string(ControllerId(vehicles_[i].kind)) + "): " + what +
-                    " at t = " + Fmt(time()) + " s";
-      return;
+      Fail(i, VehicleStatus::kDiverged, t, what);
+      continue;
     }
+    // Runaways: finite, but out of the configured box or past the attitude limit.
+    if (std::fabs(s.x - r.x) > fl.box || std::fabs(s.y - r.y) > fl.box ||
+        std::fabs(s.z - r.z) > fl.box)
+      Fail(i, VehicleStatus::kRunaway, t,
+           "left the box of +/- " + Fmt(fl.box) + " m around the reference");
+    else if (std::fabs(s.roll) > fl.tilt || std::fabs(s.pitch) > fl.tilt)
+      Fail(i, VehicleStatus::kRunaway, t,
+           "roll or pitch beyond the limit of " + Fmt(fl.tilt) + " rad");
   }
 }
 
@@ -254,7 +306,69 @@ AxisMetrics Simulation::Metrics(std::size_t vehicle, int axis) const {
   return vehicles_[vehicle].metrics[axis].Result();
 }
 
-std::vector<SeriesResult> RunBatch(Simulation& sim, double duration) {
+Counterfactual::Counterfactual(const Simulation& sim, double duration) {
+  const double h = sim.dt();
+  auto deterministic = [](const ActiveDisturbance& a) {
+    return a.spec.kind != DisturbanceKind::kNoise && a.spec.kind != DisturbanceKind::kDryden;
+  };
+  // The onset as the metrics see it: the step whose start is within h/2 of the spec's start.
+  auto onset_step = [h](const ActiveDisturbance& a) {
+    return static_cast<std::int64_t>(std::llround(a.spec.start / h));
+  };
+  const std::int64_t k0 = sim.step_index();
+  const std::int64_t k1 = k0 + static_cast<std::int64_t>(std::llround(duration / h));
+  std::int64_t last = -1;
+  for (const ActiveDisturbance& a : sim.disturbances().items()) {
+    if (!deterministic(a)) continue;
+    const std::int64_t k = onset_step(a);
+    if (k >= k0 && k < k1) last = std::max<std::int64_t>(last, k);
+  }
+  if (last < 0) return;
+  t_on_ = static_cast<double>(last) * h;
+  twin_ = std::make_unique<Simulation>(sim);
+  std::vector<std::uint64_t> drop;
+  for (const ActiveDisturbance& a : sim.disturbances().items())
+    if (deterministic(a) && onset_step(a) == last) drop.push_back(a.id);
+  for (std::uint64_t id : drop) twin_->disturbances().Remove(id);
+  acc_.resize(sim.vehicles().size());
+  for (auto& v : acc_)
+    for (auto& a : v) a.Start(t_on_, sim.params().metrics.recovery_tol);
+  lost_.assign(sim.vehicles().size(), false);
+}
+
+Counterfactual::~Counterfactual() = default;
+Counterfactual::Counterfactual(Counterfactual&&) noexcept = default;
+
+void Counterfactual::Step(const Simulation& sim) {
+  if (!twin_) return;
+  if (twin_->step_index() < sim.step_index()) twin_->Step();
+  const double t = sim.time();
+  if (t <= t_on_ + 0.5 * sim.dt()) return;  // identical runs before the onset
+  for (std::size_t i = 0; i < acc_.size(); ++i) {
+    const Vehicle& v = sim.vehicles()[i];
+    const Vehicle& w = twin_->vehicles()[i];
+    if (v.failed() || lost_[i]) continue;
+    if (w.failed()) {
+      lost_[i] = true;
+      continue;
+    }
+    const State& a = v.state;
+    const State& b = w.state;
+    const double d[6] = {a.x - b.x,       a.y - b.y,         a.z - b.z,
+                         a.roll - b.roll, a.pitch - b.pitch, WrapPi(a.yaw - b.yaw)};
+    for (int k = 0; k < 6; ++k) acc_[i][k].Add(t, d[k]);
+  }
+}
+
+void Counterfactual::Fill(std::size_t i, std::array<AxisMetrics, 6>& m) const {
+  for (int k = 0; k < 6; ++k) {
+    const bool ok = twin_ && i < acc_.size() && !lost_[i];
+    m[k].peak_deviation = ok ? acc_[i][k].peak() : kNaN;
+    m[k].recovery_time = ok ? acc_[i][k].recovery() : kNaN;
+  }
+}
+
+std::vector<SeriesResult> RunBatch(Simulation& sim, double duration, bool counterfactual) {
   std::vector<SeriesResult> out(sim.vehicles().size());
   const auto steps = static_cast<std::int64_t>(std::llround(duration / sim.dt()));
   const auto expected = static_cast<std::size_t>(duration / sim.sample_period()) + 2;
@@ -263,12 +377,20 @@ std::vector<SeriesResult> RunBatch(Simulation& sim, double duration) {
     out[i].samples.reserve(expected);
     out[i].samples.push_back(sim.MakeSample(i));
   }
+  std::unique_ptr<Counterfactual> cf;
+  if (counterfactual) cf = std::make_unique<Counterfactual>(sim, duration);
   for (std::int64_t k = 0; k < steps && !sim.diverged(); ++k) {
-    if (sim.Step())
-      for (std::size_t i = 0; i < out.size(); ++i) out[i].samples.push_back(sim.MakeSample(i));
+    const bool sampled = sim.Step();
+    if (cf) cf->Step(sim);
+    if (sampled)
+      for (std::size_t i = 0; i < out.size(); ++i)
+        if (!sim.vehicles()[i].failed()) out[i].samples.push_back(sim.MakeSample(i));
   }
-  for (std::size_t i = 0; i < out.size(); ++i)
+  for (std::size_t i = 0; i < out.size(); ++i) {
     for (int a = 0; a < 6; ++a) out[i].metrics[a] = sim.Metrics(i, a);
+    if (cf) cf->Fill(i, out[i].metrics);
+    out[i].failure = sim.vehicles()[i].failure;
+  }
   return out;
 }
 

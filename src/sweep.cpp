@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 
 namespace quadlab {
@@ -102,30 +103,37 @@ SweepMember RunSweepMember(const SweepSpec& s, std::size_t index) {
     for (auto& c : v) c.reserve(npts);
   auto record = [&] {
     for (std::size_t i = 0; i < nv; ++i) {
+      if (sim.vehicles()[i].failed()) {  // its trace ends where it failed
+        for (std::size_t c = 0; c < col_idx.size(); ++c) m.traces[i][c].push_back(kNaN);
+        continue;
+      }
       const Sample smp = sim.MakeSample(i);
       for (std::size_t c = 0; c < col_idx.size(); ++c)
         m.traces[i][c].push_back(SampleValue(smp, col_idx[c]));
     }
   };
   record();
+  std::unique_ptr<Counterfactual> cf;
+  if (s.counterfactual) cf = std::make_unique<Counterfactual>(sim, duration);
   for (std::int64_t k = 1, to_record = every; k <= steps; ++k) {
-    if (!sim.diverged()) sim.Step();
+    if (!sim.diverged()) {
+      sim.Step();
+      if (cf) cf->Step(sim);
+    }
     if (--to_record == 0) {  // k % every == 0, without a division every step
       record();
       to_record = every;
     }
   }
-  if (sim.diverged()) {
-    m.divergence = sim.divergence_reason();
-    // Samples after the divergence hold the frozen last state: mark them undefined.
-    const auto first_bad = static_cast<std::size_t>(sim.time() / s.envelope_period) + 1;
-    for (auto& v : m.traces)
-      for (auto& c : v)
-        for (std::size_t k = first_bad; k < c.size(); ++k) c[k] = kNaN;
-  }
+  m.status = sim.status();
+  m.divergence = sim.divergence_reason();
   m.metrics.resize(nv);
-  for (std::size_t i = 0; i < nv; ++i)
+  m.failures.resize(nv);
+  for (std::size_t i = 0; i < nv; ++i) {
     for (int a = 0; a < 6; ++a) m.metrics[i][a] = sim.Metrics(i, a);
+    if (cf) cf->Fill(i, m.metrics[i]);
+    m.failures[i] = sim.vehicles()[i].failure;
+  }
   return m;
 }
 

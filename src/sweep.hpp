@@ -33,6 +33,10 @@ struct SweepSpec {
   std::vector<ParamPatch> param_sets;         // grid: one member per set (after `params`)
   std::size_t seeds{0};                       // Monte Carlo: members per parameter set
   UncertaintyRanges ranges;
+  /// Counterfactual disturbance metrics per member (Counterfactual, sim.hpp): doubles the cost,
+  /// so off by default; then peak_deviation and recovery_time are NaN and the onset-relative
+  /// onset_peak_deviation and onset_recovery_time are the disturbance figures.
+  bool counterfactual{false};
   double envelope_period{0.1};  // s, a multiple of the sample period
   std::vector<std::string> envelope_columns{"x", "y", "z", "roll", "pitch", "yaw"};
 };
@@ -49,9 +53,12 @@ struct SweepMember {
   std::uint64_t seed{0};  // seed of this member's random disturbances and draws
   ParamPatch drawn;       // the uncertainty drawn for this member (plant.dm, ...)
   std::vector<std::array<AxisMetrics, 6>> metrics;  // per vehicle
-  std::string divergence;                           // empty if the run did not diverge
-  /// [vehicle][column][k]: envelope columns sampled every envelope_period (NaN after a
-  /// divergence).
+  std::vector<VehicleFailure> failures;             // per vehicle (status kOk: flew to the end)
+  RunStatus status{RunStatus::kOk};                 // ok, partial (some failed), diverged (all)
+  std::string divergence;  // the failed vehicles' reasons; empty if none failed
+  bool failed() const { return status != RunStatus::kOk; }
+  /// [vehicle][column][k]: envelope columns sampled every envelope_period (NaN after that
+  /// vehicle failed; the other vehicles' traces go on).
   std::vector<std::vector<std::vector<double>>> traces;
 };
 

@@ -167,13 +167,19 @@ TEST(MetricsTest, DisturbancePeakAndRecovery) {
     acc.Add(t, -e, e, NAN, kH);
   }
   const AxisMetrics m = acc.Result();
-  EXPECT_NEAR(m.peak_deviation, a, a * kH / tau);
-  EXPECT_NEAR(m.recovery_time, tau * std::log(a / tol), kH);
+  EXPECT_NEAR(m.peak_error, a, a * kH / tau);
+  EXPECT_NEAR(m.error_recovery_time, tau * std::log(a / tol), kH);
+  // The error was 0 at the onset: the onset-relative figures are the same here.
+  EXPECT_EQ(m.onset_peak_deviation, m.peak_error);
+  EXPECT_EQ(m.onset_recovery_time, m.error_recovery_time);
+  // The counterfactual figures need a second run (Counterfactual): NaN from the accumulator.
+  EXPECT_TRUE(std::isnan(m.peak_deviation));
+  EXPECT_TRUE(std::isnan(m.recovery_time));
   // Without a disturbance these are NaN.
   EXPECT_TRUE(std::isnan(Feed(
                              0, 1, [](double) { return 1.0; }, 1.0)
                              .Result()
-                             .peak_deviation));
+                             .peak_error));
 }
 
 }  // namespace

@@ -70,6 +70,7 @@ TEST(CliRunTest, WritesCsvWithTheDocumentedColumns) {
     expected += ',';
     expected += SampleColumns()[c];
   }
+  expected += ",status,reason";
   EXPECT_EQ(header, expected);
   int rows = 0;
   while (std::getline(in, line)) ++rows;

@@ -51,6 +51,8 @@ TEST(CodecSeries, CsvHasDocumentedColumnsAndIncreasingTime) {
   auto header = SplitLine(line);
   std::vector<std::string> expected = SampleColumns();
   expected.insert(expected.begin() + 1, "controller");
+  expected.push_back("status");  // the closing row of a failed vehicle: status, reason
+  expected.push_back("reason");
   EXPECT_EQ(header, expected);
   std::map<std::string, double> last_t;
   std::size_t rows = 0;

@@ -117,13 +117,16 @@ bool FiniteCsv(const std::string& csv, std::string* why) {
   std::stringstream ss(csv);
   std::string line;
   std::getline(ss, line);  // header
+  // Every column is numeric but controller (the 2nd) and the closing status, reason (the last
+  // two, filled only in the closing row of a vehicle that failed).
+  const auto ncols = static_cast<int>(std::count(line.begin(), line.end(), ',')) + 1;
   std::size_t rows = 0;
   while (std::getline(ss, line)) {
     ++rows;
     std::stringstream ls(line);
     std::string cell;
     for (int col = 0; std::getline(ls, cell, ','); ++col) {
-      if (col == 1 || cell.empty()) continue;
+      if (col == 1 || col >= ncols - 2 || cell.empty()) continue;
       char* end = nullptr;
       const double v = std::strtod(cell.c_str(), &end);
       if (*end != '\0' || !std::isfinite(v)) {

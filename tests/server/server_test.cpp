@@ -484,6 +484,7 @@ TEST_F(ServerTest, HistoryCsvParsesWithDocumentedColumns) {
   std::getline(ss, line);
   std::string expected = "t,controller";
   for (std::size_t c = 1; c < SampleColumns().size(); ++c) expected += "," + SampleColumns()[c];
+  expected += ",status,reason";  // filled only in the closing row of a vehicle that failed
   EXPECT_EQ(line, expected);
   std::map<std::string, std::vector<double>> times;
   while (std::getline(ss, line)) {

@@ -14,8 +14,16 @@ export const ROWS = [
   ['steady_state_error', 'e∞', 'steady-state error (m, or ° for angles)', true],
   ['iae', 'IAE', 'integral of |e| (m·s, or °·s for angles)', true],
   ['tv', 'TV', 'total variation Σ|Δu| of the axis input (shows chattering)', false],
-  ['peak_deviation', 'peak', 'peak deviation after a disturbance (m, or °)', true],
-  ['recovery_time', 'recov s', 'recovery time after a disturbance (s)', false],
+  ['onset_peak_deviation', 'peak', 'peak deviation after the last disturbance onset, relative to the error at the onset: max |e − e(onset)| (m, or °). Live sessions have no undisturbed run to compare with.', true],
+  ['onset_recovery_time', 'recov s', 'time from the onset until |e − e(onset)| is back within metrics.recovery_tol (s)', false],
+];
+
+// Batch runs (the Paper view): the disturbance's own effect, measured against the same run
+// without that disturbance, and the raw figure beside it.
+export const DISTURBANCE_ROWS = [
+  ['peak_deviation', 'peak dev', 'the disturbance\'s own effect: max |y − y of the same run without it| after its onset (m, or °)', true],
+  ['recovery_time', 'recov s', 'from the onset until |y − y without the disturbance| is back within metrics.recovery_tol (s)', false],
+  ['peak_error', 'peak |e|', 'raw: max |ref − y| after the onset, the settling error that was already there included (m, or °)', true],
 ];
 
 /** At most six characters: enough digits to compare, never an exponent. */

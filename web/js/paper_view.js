@@ -6,7 +6,7 @@ import uPlot from 'uplot';
 import { axisOpts, padRange, MIN_SPAN, DEG_COLUMNS, DASH_REF } from './plots.js';
 import { vehicleColor } from './colors.js';
 import { RAD2DEG, ANGLE_AXES } from './units.js';
-import { ROWS as METRIC_ROWS, cell } from './metrics_table.js';
+import { ROWS as METRIC_ROWS, DISTURBANCE_ROWS, cell } from './metrics_table.js';
 import { SweepPanel } from './sweep_panel.js';
 
 const CONTROLLERS = ['pid-adrc', 'smc'];
@@ -105,7 +105,7 @@ const FIGURES = [
 ];
 
 // The metrics of the table: [key, label, title, scales with the angle] from the live table.
-const metricRow = (key) => METRIC_ROWS.find((r) => r[0] === key);
+const metricRow = (key) => [...METRIC_ROWS, ...DISTURBANCE_ROWS].find((r) => r[0] === key);
 const TILT = ['max_tilt', 'tilt °', 'max |roll|, max |pitch| over the run (°), from the series', false];
 
 function el(tag, props = {}, ...children) {
@@ -195,7 +195,7 @@ export class PaperView {
 
   buildTable(exp, table) {
     const rows = [metricRow('settling_time'), metricRow('overshoot'), TILT, metricRow('iae'), metricRow('tv')];
-    if (exp.step) rows.push(metricRow('peak_deviation'), metricRow('recovery_time'));
+    if (exp.step) rows.push(...DISTURBANCE_ROWS);
     exp.rows = rows;
     const head = el('tr', {}, el('th', { scope: 'col', textContent: 'metric' }), el('th', { scope: 'col', textContent: '' }),
       ...AXES.map((a) => el('th', { scope: 'col', textContent: SYM[a] })));
@@ -335,9 +335,10 @@ export class PaperView {
       this.showError(failed.join('\n'));
       this.statusEl.textContent = `failed after ${secs} s`;
     } else {
-      const diverged = EXPERIMENTS.map((e) => this.results[e.id]).filter((r) => r.status === 'diverged');
+      // 'partial': some vehicle diverged or ran away, the other flew on; 'diverged': both failed.
+      const failed = EXPERIMENTS.map((e) => this.results[e.id]).filter((r) => r.status !== 'ok');
       this.statusEl.textContent = `seed ${seed}: both experiments ran in ${secs} s`
-        + (diverged.length ? ` — diverged: ${diverged.map((r) => `${r.scenario} (${r.reason})`).join(', ')}` : '');
+        + (failed.length ? ` — ${failed.map((r) => `${r.scenario} ${r.status} (${r.reason})`).join(', ')}` : '');
     }
     this.progress.hidden = true;
     this.root.classList.remove('busy');

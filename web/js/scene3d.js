@@ -187,16 +187,29 @@ export class Scene3D {
         new THREE.MeshBasicMaterial({ color: 0x000000, transparent: true, opacity: 0.35, depthWrite: false }));
       shadow.rotation.x = -Math.PI / 2;
       this.scene.add(mesh, trail.line, shadow);
-      return { controller: v.controller, color, mesh, trail, shadow };
+      return { controller: v.controller, color, mesh, trail, shadow, mark: '' };
     });
     this.legendEl.replaceChildren(...this.vehicles.map((v) => {
       const li = document.createElement('li');
       const sw = document.createElement('span');
       sw.className = 'sw';
       sw.style.background = v.color;
-      li.append(sw, document.createTextNode(v.controller));
+      v.label = document.createTextNode(v.controller);
+      li.append(sw, v.label);
       return li;
     }));
+  }
+
+  /** Landed on the ground plane (plant.ground = 1) or failed: a ring of contact under the
+   *  vehicle and a word in the legend. */
+  markVehicle(v, veh) {
+    const mark = veh.status && veh.status !== 'ok' ? veh.status : veh.landed ? 'landed' : '';
+    if (mark === v.mark) return;
+    v.mark = mark;
+    v.label.textContent = mark ? `${v.controller} · ${mark}` : v.controller;
+    v.label.parentNode.dataset.mark = mark;
+    v.shadow.material.color.set(veh.landed ? 0xf0b429 : 0x000000);
+    v.shadow.material.opacity = veh.landed ? 0.8 : 0.35;
   }
 
   clearTrails() {
@@ -238,6 +251,7 @@ export class Scene3D {
         v.mesh.position.copy(this.pose.position);
         v.mesh.quaternion.copy(this.pose.quaternion);
         v.shadow.position.set(this.pose.position.x, 0.002, this.pose.position.z);
+        this.markVehicle(v, veh);
         v.trail.line.visible = this.showTrail;
       });
       if (f.reference) {

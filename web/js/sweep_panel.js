@@ -9,11 +9,15 @@ import { RAD2DEG, ANGLE_AXES } from './units.js';
 
 const AXES = ['x', 'y', 'z', 'roll', 'pitch', 'yaw'];
 const LABEL = { x: 'x m', y: 'y m', z: 'z m', roll: 'φ °', pitch: 'θ °', yaw: 'ψ °' };
-const SUMMARY = ['settling_time', 'overshoot', 'iae', 'peak_deviation', 'recovery_time'];
+// The server summarises the counterfactual peak_deviation / recovery_time when the sweep asked
+// for them, else the onset-relative figures: show whichever came.
+const SUMMARY = ['settling_time', 'overshoot', 'iae', 'peak_deviation', 'recovery_time',
+  'onset_peak_deviation', 'onset_recovery_time'];
 // The summary's metric names as a person reads them (the wire names are in each row's title).
 const METRIC_NAME = {
   settling_time: 'settling time s', overshoot: 'overshoot %', iae: 'IAE', peak_deviation: 'peak deviation',
-  recovery_time: 'recovery time s',
+  recovery_time: 'recovery time s', onset_peak_deviation: 'peak deviation (from onset)',
+  onset_recovery_time: 'recovery time s (from onset)',
 };
 const AXIS_NAME = { x: 'x', y: 'y', z: 'z', roll: 'φ roll', pitch: 'θ pitch', yaw: 'ψ yaw' };
 const PANEL_H = 140;
@@ -192,7 +196,7 @@ export class SweepPanel {
     const body = el('tbody');
     for (const m of SUMMARY) {
       for (const r of rows.filter((x) => x.metric === m)) {
-        const k = ANGLE_AXES.has(r.axis) && m !== 'settling_time' && m !== 'recovery_time' && m !== 'overshoot' ? RAD2DEG : 1;
+        const k = ANGLE_AXES.has(r.axis) && m !== 'settling_time' && !m.endsWith('recovery_time') && m !== 'overshoot' ? RAD2DEG : 1;
         body.append(el('tr', { dataset: { metric: m, axis: r.axis } },
           el('th', { scope: 'row', textContent: METRIC_NAME[m] || m.replace(/_/g, ' '), title: m }), el('td', { textContent: AXIS_NAME[r.axis] || r.axis }),
           ...['p5', 'p50', 'p95'].map((q) => el('td', { textContent: fmt(r[q] === null ? null : r[q] * k) }))));
