@@ -60,28 +60,29 @@ std::string DefaultWebRoot() {
 
 }  // namespace
 
-int ServeMain(const std::vector<std::string>& args) {
-  ServerOptions opt;
+ServeArgs ParseServeArgs(const std::vector<std::string>& args) {
+  ServeArgs out;
+  ServerOptions& opt = out.options;
   bool web_root_given = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--help" || a == "-h") {
-      ServeUsage(stdout);
-      return 0;
+      out.help = true;
+      return out;
     }
     if (a == "--log") {
       opt.access_log = true;
       continue;
     }
     if (i + 1 >= args.size()) {
-      std::fprintf(stderr, "quadlab serve: %s needs a value\n", a.c_str());
-      ServeUsage(stderr);
-      return 2;
+      out.error = a + " needs a value";
+      out.show_usage = true;
+      return out;
     }
     const std::string v = args[++i];
     auto bad = [&] {
-      std::fprintf(stderr, "quadlab serve: bad value '%s' for %s\n", v.c_str(), a.c_str());
-      return 2;
+      out.error = "bad value '" + v + "' for " + a;
+      return out;
     };
     if (a == "--port") {
       auto n = ParseInt(v, 0, 65535);
@@ -127,12 +128,27 @@ int ServeMain(const std::vector<std::string>& args) {
       if (!n) return bad();
       opt.max_body = static_cast<std::size_t>(*n);
     } else {
-      std::fprintf(stderr, "quadlab serve: unknown option '%s'\n", a.c_str());
-      ServeUsage(stderr);
-      return 2;
+      out.error = "unknown option '" + a + "'";
+      out.show_usage = true;
+      return out;
     }
   }
   if (!web_root_given) opt.web_root = DefaultWebRoot();
+  return out;
+}
+
+int ServeMain(const std::vector<std::string>& args) {
+  const ServeArgs parsed = ParseServeArgs(args);
+  if (parsed.help) {
+    ServeUsage(stdout);
+    return 0;
+  }
+  if (!parsed.error.empty()) {
+    std::fprintf(stderr, "quadlab serve: %s\n", parsed.error.c_str());
+    if (parsed.show_usage) ServeUsage(stderr);
+    return 2;
+  }
+  const ServerOptions& opt = parsed.options;
 
   // Block SIGINT/SIGTERM in every thread (the workers inherit this mask) and wait for them here.
   sigset_t set;

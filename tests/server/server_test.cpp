@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <fstream>
 #include <functional>
 #include <set>
 #include <sstream>
@@ -169,11 +170,51 @@ TEST_F(ServerTest, HealthScenariosControllers) {
   EXPECT_EQ(GetJson("/api/params").size(), ParamTable().size());
 }
 
-TEST_F(ServerTest, DashboardIsServed) {
+// Without a web root the server answers / with its placeholder page (not an empty 200).
+TEST_F(ServerTest, PlaceholderPageWithoutAWebRoot) {
   auto r = Get("/");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200);
-  EXPECT_NE(r->body.find("<"), std::string::npos);
+  EXPECT_EQ(r->get_header_value("Content-Type").rfind("text/html", 0), 0u);
+  EXPECT_NE(r->body.find("<h1>QuadLab</h1>"), std::string::npos) << r->body;
+}
+
+std::string ReadSourceFile(const std::string& rel) {
+  std::ifstream f(std::string(QUADLAB_SOURCE_DIR) + "/" + rel, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// With the web root of `quadlab serve`, / is the dashboard's index.html byte for byte, and the
+// module it loads and its stylesheet come with their own content types.
+TEST(Dashboard, DashboardIsServed) {
+  ServerOptions opt;
+  opt.port = 0;
+  opt.web_root = std::string(QUADLAB_SOURCE_DIR) + "/web";
+  HttpServer server(opt);
+  std::string err;
+  ASSERT_TRUE(server.Start(&err)) << err;
+  httplib::Client cli("127.0.0.1", server.port());
+  cli.set_read_timeout(30, 0);
+  struct File {
+    const char *url, *path, *type;
+  };
+  for (const File& f : {File{"/", "web/index.html", "text/html"},
+                        File{"/js/main.js", "web/js/main.js", "text/javascript"},
+                        File{"/style.css", "web/style.css", "text/css"}}) {
+    const std::string want = ReadSourceFile(f.path);
+    ASSERT_GT(want.size(), 100u) << f.path;
+    auto r = cli.Get(f.url);
+    ASSERT_TRUE(r) << f.url;
+    EXPECT_EQ(r->status, 200) << f.url;
+    EXPECT_EQ(r->get_header_value("Content-Type").rfind(f.type, 0), 0u)
+        << f.url << ": " << r->get_header_value("Content-Type");
+    EXPECT_TRUE(r->body == want) << f.url << ": " << r->body.size() << " bytes, file has "
+                                 << want.size();
+  }
+  EXPECT_NE(ReadSourceFile("web/index.html").find("/js/main.js"), std::string::npos);
+  server.Stop();
 }
 
 // httplib would brotli-compress JSON and JavaScript for a browser (seconds per megabyte): the

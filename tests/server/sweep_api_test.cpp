@@ -132,13 +132,17 @@ TEST(SweepApiLimit, ConcurrencyLimitAppliesToSweeps) {
   ApiOptions opt;
   opt.max_concurrent_batches = 0;  // every batch is past the limit
   Api api(sessions, opt);
+  int found = 0;
   for (const Route& r : api.routes()) {
     if (r.method != "POST" || r.path != "/api/simulate") continue;
+    ++found;
     ApiRequest q;
     q.body = R"({"duration":1,"sweep":{"seeds":2}})";
     const ApiResponse res = r.handler(q);
     EXPECT_EQ(res.status, 503) << res.body;
+    EXPECT_NE(res.body.find("\"limit_reached\""), std::string::npos) << res.body;
   }
+  ASSERT_EQ(found, 1) << "no POST /api/simulate route: the limit was never exercised";
 }
 
 }  // namespace
