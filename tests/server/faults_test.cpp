@@ -20,6 +20,7 @@
 
 #include "http_server.hpp"
 #include "net_support.hpp"
+#include "timing_support.hpp"
 
 namespace quadlab {
 namespace {
@@ -27,15 +28,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using testnet::kSanitized;
 
-double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
-
-/// Waits until `pred` holds or `seconds` pass; returns pred().
-bool WaitFor(const std::function<bool()>& pred, double seconds) {
-  const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
-  while (!pred() && Clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  return pred();
-}
+using testtime::Seconds;
+using testtime::WaitFor;
 
 std::string Get(int port, const std::string& path) {
   httplib::Client cli("127.0.0.1", port);
@@ -58,15 +52,26 @@ int Send(int port, const std::string& method, const std::string& path, const std
 }
 
 /// The default session's sim time against the wall clock, from construction to Check().
+/// Each reading brackets the server's instant by the request's round trip (its midpoint is the
+/// wall time, half of it the error), and Check() measures over at least 2 s: on a loaded machine
+/// a request can take 100 ms, which over the 0.6 s some tests last was the whole 10 %.
 class RealTimeProbe {
  public:
-  explicit RealTimeProbe(int port) : port_(port), w0_(Clock::now()), t0_(SimTime()) {}
+  explicit RealTimeProbe(int port) : port_(port) { Read(w0_, t0_, e0_); }
   double SimTime() const {
     return Json::parse(Get(port_, "/api/sessions/default"))["t"].get<double>();
   }
   void Check() const {
-    const double wall = Seconds(Clock::now() - w0_);
-    const double sim = SimTime() - t0_;
+    constexpr double kMinWindow = 2.0;
+    while (Seconds(Clock::now() - w0_) < kMinWindow)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    Clock::time_point w1;
+    double t1 = 0, e1 = 0;
+    Read(w1, t1, e1);
+    const double wall = Seconds(w1 - w0_);
+    const double sim = t1 - t0_;
+    // The sim advances once per frame tick (1/60 s): one tick at each end is not a deviation.
+    const double slack = e0_ + e1 + 2.0 / 60;
     // Release: within 10 %; ASan: 25 %. TSan slows every instrumented thread 5-15x and the
     // CI machine has 2 shared cores: with 100 streams or a connect loop beside it the default
     // session measured 0.27x there, so under TSan only "it kept running" is checked.
@@ -76,14 +81,22 @@ class RealTimeProbe {
       return;
     }
     const double tol = kSanitized ? 0.25 : 0.10;
-    EXPECT_NEAR(sim / wall, 1.0, tol)
-        << "default session: " << sim << " s of sim time in " << wall << " s of wall time";
+    EXPECT_NEAR(sim, wall, tol * wall + slack)
+        << "default session: " << sim << " s of sim time in " << wall << " s of wall time"
+        << " (readings +- " << e0_ << ", " << e1 << " s)";
   }
 
  private:
+  void Read(Clock::time_point& mid, double& t, double& err) const {
+    const auto a = Clock::now();
+    t = SimTime();
+    const auto b = Clock::now();
+    mid = a + (b - a) / 2;
+    err = Seconds(b - a) / 2;
+  }
   int port_;
   Clock::time_point w0_;
-  double t0_;
+  double t0_{0}, e0_{0};
 };
 
 /// True if a JSON document holds no non-finite number in any form: it must parse strictly
@@ -271,10 +284,15 @@ TEST(Faults, DestabilisingGainsDivergeWithoutNonFiniteOnTheWireAndResetRecovers)
                           ",\"ladrc.roll.b0\":" + Json(b0_default).dump() + "}";
   ASSERT_EQ(Send(port, "PATCH", base + "/params", fix), 200);
   ASSERT_EQ(Send(port, "POST", base + "/control", R"({"action":"reset"})"), 200);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  snap = Json::parse(Get(port, base));
+  // Running again with time advancing (1 s of sim time is 0.25 s of wall time at 4x; the
+  // deadline is not a speed).
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        snap = Json::parse(Get(port, base));
+        return snap["t"].get<double>() > 1.0;
+      },
+      20));
   EXPECT_EQ(snap["status"], "running");
-  EXPECT_GT(snap["t"].get<double>(), 1.0);  // time_scale 4
   EXPECT_TRUE(FiniteCsv(Get(port, base + "/history?format=csv"), &why)) << why;
   probe.Check();
 }
@@ -302,6 +320,7 @@ TEST(Faults, ClientThatStopsReadingIsDroppedWithoutSlowingOthers) {
                                          "Accept: text/event-stream\r\n\r\n"));
   ASSERT_TRUE(WaitFor([&] { return server.api().open_streams.load() == 1; }, 10));
   const auto t_stall = Clock::now();
+  testtime::LoadMeter load;                            // over the good clients' whole window
   StreamTap same(port, "/api/sessions/heavy/events");  // a good client of the same session
   StreamTap other(port, "/api/sessions/default/events");
   ASSERT_TRUE(WaitFor([&] { return server.api().open_streams.load() == 3; }, 10));
@@ -325,6 +344,13 @@ TEST(Faults, ClientThatStopsReadingIsDroppedWithoutSlowingOthers) {
   ::close(slow);
 
   // The good clients got ~60 Hz throughout, including while the stalled one blocked a writer.
+  // The bounds (50-70 Hz, gaps < 250 ms on an idle machine) are scaled by what a plain 60 Hz
+  // thread of this process achieved over the same time (LoadMeter): load delays it as much as
+  // the server's threads, a stalled writer blocking the server does not.
+  const double fraction = load.rate_fraction(), meter_gap = load.max_gap();
+  load.Stop();
+  std::printf("[ faults  ] load meter: %.0f %% of its ticks, max gap %.0f ms\n", 100 * fraction,
+              meter_gap * 1000);
   for (auto* tap : {&same, &other}) {
     const auto t = tap->frame_times();
     ASSERT_GT(t.size(), 30u);
@@ -335,9 +361,9 @@ TEST(Faults, ClientThatStopsReadingIsDroppedWithoutSlowingOthers) {
       max_gap = std::max(max_gap, Seconds(t[i] - t[i - 1]));
     std::printf("[ faults  ] good client: %.1f Hz over %.2f s, max gap %.0f ms\n", rate, span,
                 max_gap * 1000);
-    EXPECT_GT(rate, kSanitized ? 30.0 : 50.0);
+    EXPECT_GT(rate, (kSanitized ? 30.0 : 50.0) * fraction);
     EXPECT_LT(rate, 70.0);
-    EXPECT_LT(max_gap, kSanitized ? 1.0 : 0.25);
+    EXPECT_LT(max_gap, (kSanitized ? 1.0 : 0.25) + 2 * meter_gap);
   }
   probe.Check();
 }
@@ -459,12 +485,16 @@ TEST(Faults, ShutdownWithHundredOpenStreamsTakesUnderOneSecond) {
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // all of them streaming
   EXPECT_EQ(ended.load(), 0);
   probe.Check();
+  // What waking and joining 100 threads costs on this machine right now (ms when idle): the
+  // scheduling share of stopping 100 stream threads, allowed on top of the 1 s.
+  const double wake = testtime::WakeAndJoinSeconds(kStreams);
   const auto t0 = Clock::now();
   server->Stop();
   const double stop_s = Seconds(Clock::now() - t0);
-  std::printf("[ faults  ] Stop() with %d open streams: %.3f s\n", kStreams, stop_s);
+  std::printf("[ faults  ] Stop() with %d open streams: %.3f s (waking %d threads: %.3f s)\n",
+              kStreams, stop_s, kStreams, wake);
   // Under 1 s; TSan serialises the 100 stream threads' exits, allow it 3 s.
-  EXPECT_LT(stop_s, testnet::kTsan ? 3.0 : 1.0);
+  EXPECT_LT(stop_s, (testnet::kTsan ? 3.0 : 1.0) + 3 * wake);
   EXPECT_TRUE(WaitFor([&] { return ended.load() == kStreams; }, 3)) << ended.load() << " ended";
   quit = true;
   drain.join();

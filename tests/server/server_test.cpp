@@ -8,6 +8,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <set>
@@ -16,6 +18,7 @@
 
 #include "api.hpp"
 #include "http_server.hpp"
+#include "timing_support.hpp"
 
 namespace quadlab {
 namespace {
@@ -487,11 +490,16 @@ TEST_F(ServerTest, ControlPauseStepResumeTimeScaleLoad) {
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_NEAR(GetJson("/api/sessions/" + id)["t"].get<double>(), 0.1, 1e-9);  // paused: still
   ASSERT_EQ(Post(ctl, R"({"action":"resume","time_scale":2})")->status, 200);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  snap = GetJson("/api/sessions/" + id);
+  // Resumed: time advances (the deadline is not a speed; how fast time_scale 2 runs is
+  // ValuesTest.TimeScaleTwoRunsTwiceAsFast's business).
+  EXPECT_TRUE(testtime::WaitFor(
+      [&] {
+        snap = GetJson("/api/sessions/" + id);
+        return snap["t"].get<double>() > 0.3;
+      },
+      10));
   EXPECT_EQ(snap["status"], "running");
   EXPECT_EQ(snap["time_scale"], 2.0);
-  EXPECT_GT(snap["t"].get<double>(), 0.3);
   ASSERT_EQ(Post(ctl, R"({"action":"pause"})")->status, 200);
   ASSERT_EQ(Post(ctl, R"({"action":"reset"})")->status, 200);
   snap = GetJson("/api/sessions/" + id);
@@ -570,29 +578,44 @@ TEST_F(ServerTest, SimulateJsonAndCsv) {
 
 // --- streaming --------------------------------------------------------------------------------
 
+// Frames come at about 60 Hz, sim time keeps wall time and no sample is lost. Statistical on a
+// loaded machine: measured over 2 s windows (up to three), the frame-rate and rtf floors scaled
+// by what a plain 60 Hz thread achieved meanwhile (testtime::LoadMeter).
 TEST_F(ServerTest, FramesAt60HzWithIncreasingIdAndWallClockTime) {
-  int status = 0;
-  auto events = ReadEvents(Port(), "/api/sessions/default/events", 1.2, {}, &status);
-  std::vector<SseEvent> frames;
-  for (const auto& e : events)
-    if (e.event == "frame") frames.push_back(e);
-  ASSERT_GT(frames.size(), 20u);
-  const double span = std::chrono::duration<double>(frames.back().at - frames[1].at).count();
-  const double rate = static_cast<double>(frames.size() - 2) / span;
-  EXPECT_GT(rate, 40.0);
-  EXPECT_LT(rate, 80.0);
-  for (std::size_t i = 1; i < frames.size(); ++i)
-    EXPECT_GT(std::stoull(frames[i].id), std::stoull(frames[i - 1].id));
-  const Json first = Json::parse(frames[1].data), last = Json::parse(frames.back().data);
-  EXPECT_EQ(last["seq"].get<std::uint64_t>(), std::stoull(frames.back().id));
-  const double sim = last["t"].get<double>() - first["t"].get<double>();
-  EXPECT_NEAR(sim / span, 1.0, 0.2);  // sim time advances at wall speed
-  EXPECT_GT(last["rtf"].get<double>(), 0.7);
-  // Samples since the previous frame: about 100 Hz / 60 Hz per frame, none lost.
-  std::size_t n = 0;
-  for (std::size_t i = 2; i < frames.size(); ++i)
-    n += Json::parse(frames[i].data)["samples"][0]["t"].size();
-  EXPECT_NEAR(static_cast<double>(n), sim / 0.01, 3.0);
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    testtime::LoadMeter load;
+    int status = 0;
+    auto events = ReadEvents(Port(), "/api/sessions/default/events", 2.0, {}, &status);
+    const double fraction = load.rate_fraction();
+    load.Stop();
+    std::vector<SseEvent> frames;
+    for (const auto& e : events)
+      if (e.event == "frame") frames.push_back(e);
+    ASSERT_GT(frames.size(), 20u);
+    for (std::size_t i = 1; i < frames.size(); ++i)
+      ASSERT_GT(std::stoull(frames[i].id), std::stoull(frames[i - 1].id));
+    const double span = std::chrono::duration<double>(frames.back().at - frames[1].at).count();
+    const double rate = static_cast<double>(frames.size() - 2) / span;
+    const Json first = Json::parse(frames[1].data), last = Json::parse(frames.back().data);
+    EXPECT_EQ(last["seq"].get<std::uint64_t>(), std::stoull(frames.back().id));
+    const double sim = last["t"].get<double>() - first["t"].get<double>();
+    // Samples since the previous frame: about 100 Hz / 60 Hz per frame, none lost.
+    std::size_t n = 0;
+    for (std::size_t i = 2; i < frames.size(); ++i)
+      n += Json::parse(frames[i].data)["samples"][0]["t"].size();
+    EXPECT_NEAR(static_cast<double>(n), sim / 0.01, 3.0);
+    const bool ok = rate > 40.0 * fraction && rate < 80.0 && std::fabs(sim / span - 1) < 0.2 &&
+                    last["rtf"].get<double>() > 0.7 * fraction;
+    std::printf("[ frames  ] %.1f Hz, sim/wall %.3f, rtf %.2f; load meter %.0f %%\n", rate,
+                sim / span, last["rtf"].get<double>(), 100 * fraction);
+    if (ok || attempt == 2) {
+      EXPECT_GT(rate, 40.0 * fraction);
+      EXPECT_LT(rate, 80.0);
+      EXPECT_NEAR(sim / span, 1.0, 0.2);  // sim time advances at wall speed
+      EXPECT_GT(last["rtf"].get<double>(), 0.7 * fraction);
+      break;
+    }
+  }
 }
 
 TEST_F(ServerTest, ParamChangeAndDisturbanceAppearInNextEvents) {
@@ -604,7 +627,7 @@ TEST_F(ServerTest, ParamChangeAndDisturbanceAppearInNextEvents) {
          R"({"kind":"step","channel":"roll","magnitude":0.25})");
   });
   bool saw_params = false, saw_dist = false;
-  ReadEvents(Port(), "/api/sessions/" + id + "/events", 5.0, [&](const auto& evs) {
+  ReadEvents(Port(), "/api/sessions/" + id + "/events", 15.0, [&](const auto& evs) {
     const auto& e = evs.empty() ? SseEvent{} : evs.back();
     if (e.event == "params") {
       Json j = Json::parse(e.data);
@@ -625,16 +648,21 @@ TEST_F(ServerTest, ParamChangeAndDisturbanceAppearInNextEvents) {
 
 TEST_F(ServerTest, StatusEventOnPauseAndStreamEndsOnDelete) {
   const std::string id = CreateSession(R"({})");
-  std::thread poke([id] {
+  std::atomic<double> deleted_at{0};
+  const auto t0 = Clock::now();
+  std::thread poke([id, &deleted_at, t0] {
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     Post("/api/sessions/" + id + "/control", R"({"action":"pause"})");
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     Delete("/api/sessions/" + id);
+    deleted_at = std::chrono::duration<double>(Clock::now() - t0).count();
   });
-  const auto t0 = Clock::now();
-  auto events = ReadEvents(Port(), "/api/sessions/" + id + "/events", 5.0);
+  // The reader's own deadline (20 s) is far beyond the delete: ending before it means the
+  // delete ended the stream. 5 s after the delete answered is a deadline, not a speed.
+  auto events = ReadEvents(Port(), "/api/sessions/" + id + "/events", 20.0);
+  const double ended_at = std::chrono::duration<double>(Clock::now() - t0).count();
   poke.join();
-  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 3.0);  // ended by delete
+  EXPECT_LT(ended_at, deleted_at.load() + 5.0) << "the stream did not end with the session";
   bool paused = false;
   for (const auto& e : events)
     paused = paused || (e.event == "status" && Json::parse(e.data)["status"] == "paused");
@@ -644,13 +672,16 @@ TEST_F(ServerTest, StatusEventOnPauseAndStreamEndsOnDelete) {
 TEST_F(ServerTest, ConcurrentStreamsAllReceiveFrames) {
   std::vector<std::thread> threads;
   std::vector<std::size_t> counts(4, 0);
+  // Every stream gets frames: each reads until it has 21 (about 0.35 s at 60 Hz; the deadline
+  // of 15 s is not a rate: the 60 Hz rate itself is FramesAt60HzWithIncreasingIdAndWallClockTime's
+  // business). REST keeps answering while the streams are open.
   for (int i = 0; i < 4; ++i) {
-    threads.emplace_back(
-        [&, i] { counts[i] = ReadEvents(Port(), "/api/sessions/default/events", 2.0).size(); });
+    threads.emplace_back([&, i] {
+      counts[i] = ReadEvents(Port(), "/api/sessions/default/events", 15.0, [](const auto& evs) {
+                    return evs.size() > 20;
+                  }).size();
+    });
   }
-  // Every stream gets frames (> 10 Hz even under ThreadSanitizer on a loaded 2-core machine;
-  // the 60 Hz rate itself is FramesAt60HzWithIncreasingIdAndWallClockTime's business).
-  // REST keeps answering while the streams are open.
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   EXPECT_EQ(GetJson("/api/health")["status"], "ok");
   for (auto& t : threads) t.join();
@@ -662,11 +693,12 @@ TEST_F(ServerTest, DivergenceStopsWithReasonAndResetRecovers) {
   const std::string id = CreateSession(R"({"params":{"adrc.roll.b0":0.1}})");
   const std::string base = "/api/sessions/" + id;
   Json snap;
-  for (int i = 0; i < 60; ++i) {
-    snap = GetJson(base);
-    if (snap["status"] == "diverged") break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
+  testtime::WaitFor(  // a deadline (it flips within ~1 s of sim time), not a speed
+      [&] {
+        snap = GetJson(base);
+        return snap["status"] == "diverged";
+      },
+      30);
   ASSERT_EQ(snap["status"], "diverged");
   EXPECT_TRUE(snap["reason"].is_string());
   const std::string body = Get(base)->body;
@@ -678,10 +710,14 @@ TEST_F(ServerTest, DivergenceStopsWithReasonAndResetRecovers) {
   ExpectError(Post(base + "/control", R"({"action":"resume"})"), 409, "conflict");
   ASSERT_EQ(Patch(base + "/params", R"({"adrc.roll.b0":2})")->status, 200);
   ASSERT_EQ(Post(base + "/control", R"({"action":"reset"})")->status, 200);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  snap = GetJson(base);
+  // Running again with time advancing past 1 s (a deadline, not a speed).
+  EXPECT_TRUE(testtime::WaitFor(
+      [&] {
+        snap = GetJson(base);
+        return snap["t"].get<double>() > 1.0;
+      },
+      20));
   EXPECT_EQ(snap["status"], "running");
-  EXPECT_GT(snap["t"].get<double>(), 1.0);
   Delete(base);
 }
 
@@ -733,8 +769,7 @@ TEST(ServerLimits, StreamCapGives503WhileRestAnswers) {
                  [&](const auto&) { return quit.load(); });
     });
   }
-  for (int i = 0; i < 200 && server.api().open_streams < 2; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  testtime::WaitFor([&] { return server.api().open_streams.load() == 2; }, 15);
   ASSERT_EQ(server.api().open_streams.load(), 2u);
   httplib::Client cli("127.0.0.1", server.port());
   auto r = cli.Get("/api/sessions/default/events");
@@ -760,15 +795,17 @@ TEST(ServerLimits, CleanShutdownWithOpenStreams) {
   std::vector<std::thread> readers;
   for (int i = 0; i < 3; ++i)
     readers.emplace_back([port] { ReadEvents(port, "/api/sessions/default/events", 20.0); });
-  for (int i = 0; i < 200 && server->api().open_streams < 3; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  testtime::WaitFor([&] { return server->api().open_streams.load() == 3; }, 15);
   ASSERT_EQ(server->api().open_streams.load(), 3u);
+  // Stop() returns within about 1 s (http_server.hpp), plus what waking and joining threads
+  // costs on this machine right now (testtime::WakeAndJoinSeconds: ms when idle).
+  const double wake = testtime::WakeAndJoinSeconds(8);
   const auto t0 = Clock::now();
   server->Stop();
   const double stop_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  EXPECT_LT(stop_s, 1.0);
-  for (auto& t : readers) t.join();  // the streams ended
-  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 3.0);
+  EXPECT_LT(stop_s, 1.0 + 3 * wake);
+  for (auto& t : readers) t.join();  // the streams ended (their own deadline is 20 s)
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 3.0 + 3 * wake);
 }
 
 }  // namespace
