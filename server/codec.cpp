@@ -631,6 +631,9 @@ Result<Json> ParseJsonBody(std::string_view body, bool empty_is_object) {
       if (empty_is_object) return Json::object();
       return MakeError(400, "bad_json", "the request body is empty; a JSON object is expected");
     }
+    // nlohmann's lexer ends the input at a NUL byte: `{"z":1}\0` parsed as {"z":1} (issue 12).
+    if (body.find('\0') != std::string_view::npos)
+      return MakeError(400, "bad_json", "the request body contains a NUL byte");
     Json j = Json::parse(body.begin(), body.end(), nullptr, false);
     if (j.is_discarded()) return MakeError(400, "bad_json", "the request body is not valid JSON");
     return j;

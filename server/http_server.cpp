@@ -16,6 +16,8 @@
 #include <regex>
 #include <thread>
 
+#include "http_front.hpp"
+
 namespace quadlab {
 
 namespace {
@@ -60,6 +62,8 @@ std::string_view DefaultCode(int status) {
       return "bad_request";
     case 421:
       return "misdirected_request";
+    case 431:
+      return "header_too_large";
     case 503:
       return "limit_reached";
     default:
@@ -104,7 +108,7 @@ struct HttpServer::Impl {
   ServerOptions opt;
   SessionManager sessions;
   Api api;
-  httplib::Server svr;
+  FrontServer svr;  // httplib::Server with our connection layer (http_front.hpp)
   std::thread listener;
   std::atomic<bool> stopping{false};
   std::atomic<bool> stopped{false};
@@ -117,8 +121,21 @@ struct HttpServer::Impl {
   explicit Impl(ServerOptions o)
       : opt(std::move(o)),
         sessions(WithLimits(opt), opt.max_sessions),
-        api(sessions,
-            ApiOptions{opt.max_concurrent_batches, QUADLAB_VERSION, opt.max_streams, {}}) {}
+        api(sessions, ApiOptions{opt.max_concurrent_batches, QUADLAB_VERSION, opt.max_streams, {}}),
+        svr(FrontLimitsOf(opt), [](int status, const std::string& code, const std::string& msg) {
+          return EncodeError(MakeError(status, code, msg));
+        }) {}
+
+  static FrontLimits FrontLimitsOf(const ServerOptions& o) {
+    FrontLimits l;
+    l.max_head_bytes = o.max_head_bytes;
+    l.max_header_lines = o.max_header_lines;
+    l.max_body = o.max_body;
+    l.request_timeout_ms = o.request_timeout_s * 1000;
+    l.keep_alive_timeout_ms = o.keep_alive_timeout_s * 1000;
+    l.write_timeout_ms = o.write_timeout_s * 1000;
+    return l;
+  }
 
   void Setup();
   void ServeEvents(const httplib::Request& req, httplib::Response& res);
@@ -228,12 +245,13 @@ void HttpServer::Impl::ServeEvents(const httplib::Request& req, httplib::Respons
 
 void HttpServer::Impl::Setup() {
   const std::size_t threads = opt.threads ? opt.threads : opt.max_streams + 32;
-  svr.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  // Workers run complete requests only (http_front.hpp): slow or idle connections wait in the
+  // front layer's reader thread, not here.
+  svr.new_task_queue = [this, threads] { return svr.MakeQueue(threads); };
   // No Nagle: httplib writes the headers and the body separately, and the second small write
   // waited for the client's delayed ACK (a PATCH answered in 44 ms instead of < 1 ms).
   svr.set_tcp_nodelay(true);
   svr.set_keep_alive_timeout(opt.keep_alive_timeout_s);
-  svr.set_read_timeout(opt.read_timeout_s, 0);
   svr.set_write_timeout(opt.write_timeout_s, 0);
   svr.set_payload_max_length(opt.max_body);
   svr.set_default_headers({{"X-Content-Type-Options", "nosniff"}});
@@ -477,6 +495,7 @@ void HttpServer::Stop() {
   if (d.stopped.exchange(true)) return;
   d.stopping = true;
   d.sessions.StopAll();  // closes every hub: open streams end at once
+  d.svr.Shutdown();      // closes waiting connections, shuts down the ones being answered
   d.svr.stop();
   if (d.listener.joinable()) d.listener.join();
 }

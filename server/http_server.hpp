@@ -23,11 +23,13 @@ struct ServerOptions {
   std::size_t max_body{256 * 1024};  // bytes
   std::size_t max_concurrent_batches{2};
   std::vector<std::string> allowed_hosts;  // extra Host names accepted (besides localhost...)
-  int keep_alive_timeout_s{2};
-  int read_timeout_s{5};
-  int write_timeout_s{2};
-  int heartbeat_ms{1000};  // SSE heartbeat comment when no frame came in this time
-  int retry_ms{2000};      // SSE retry: advice to the browser
+  int keep_alive_timeout_s{2};             // idle time between requests on a connection
+  int request_timeout_s{10};          // whole request (head and body) from its first byte; then 408
+  int write_timeout_s{2};             // one blocked write; then the connection is dropped
+  std::size_t max_header_lines{100};  // past it 431
+  std::size_t max_head_bytes{32 * 1024};  // request line + headers; past it 431
+  int heartbeat_ms{1000};                 // SSE heartbeat comment when no frame came in this time
+  int retry_ms{2000};                     // SSE retry: advice to the browser
   bool access_log{false};
   bool create_default{true};
   SessionOptions session{};

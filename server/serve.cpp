@@ -1,6 +1,7 @@
 // `quadlab serve`: argument parsing, signals, and the server's lifetime.
 #include "serve.hpp"
 
+#include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
 
@@ -138,6 +139,12 @@ ServeArgs ParseServeArgs(const std::vector<std::string>& args) {
 }
 
 int ServeMain(const std::vector<std::string>& args) {
+  // Memory (issue 12, docs/performance.md): glibc gives each of the 160+ worker threads an
+  // arena of its own, and each kept the freed multi-MB answer buffers of the last requests it
+  // served (RSS 13 -> 110 MiB over a 10-minute soak, still rising). Two arenas, and buffers of
+  // 1 MiB and more mapped on their own (returned to the system when freed).
+  mallopt(M_ARENA_MAX, 2);
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
   const ServeArgs parsed = ParseServeArgs(args);
   if (parsed.help) {
     ServeUsage(stdout);

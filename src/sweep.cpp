@@ -38,6 +38,9 @@ std::string ValidateSweep(const SweepSpec& s) {
       if (auto e = ApplyParamPatch(p, s.param_sets[i]); !e.empty())
         return "param_sets[" + std::to_string(i) + "]: " + e[0].message;
     }
+    // Member seeds are seed, seed + 1, ...: they must not wrap at 2^64 (issue 12).
+    if (s.seeds > 1 && s.config.seed > UINT64_MAX - (s.seeds - 1))
+      return "seed + seeds - 1 exceeds 2^64 - 1 (the member seeds would wrap)";
     const double r[] = {s.ranges.mass, s.ranges.inertia, s.ranges.drag, s.ranges.disturbance};
     for (double w : r)
       if (!std::isfinite(w) || w < 0 || w > 0.5) return "uncertainty ranges must be in [0, 0.5]";

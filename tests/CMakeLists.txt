@@ -13,6 +13,9 @@ file(GLOB SERVER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serv
 if(SERVER_TEST_SOURCES)
   add_executable(server_tests ${SERVER_TEST_SOURCES})
   target_link_libraries(server_tests PRIVATE quadlab_server GTest::gtest_main)
+  # The slow-client test runs the real binary (SIGTERM through ServeMain).
+  target_compile_definitions(server_tests PRIVATE QUADLAB_BINARY="$<TARGET_FILE:quadlab>")
+  add_dependencies(server_tests quadlab)
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
 endif()
 

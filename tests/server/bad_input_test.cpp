@@ -163,6 +163,8 @@ TEST_F(BadInputTest, CorpusIsRefusedAndChangesNothing) {
     many_dist += R"({"kind":"step","channel":"x"})";
   }
   many_dist += "]}";
+  std::string many_headers;
+  for (int i = 0; i < 101; ++i) many_headers += "X-H" + std::to_string(i) + ": 1\r\n";
   const std::string nine_ctl =
       R"({"controllers":["pid-adrc","smc","pid","ladrc","pid-adrc","smc","pid","ladrc","pid"]})";
 
@@ -248,6 +250,23 @@ TEST_F(BadInputTest, CorpusIsRefusedAndChangesNothing) {
       {"Content-Length negative",
        Req("POST", "/api/sessions", "{}", "application/json", "Content-Length: -2\r\n"), 400,
        "bad_request"},
+      // --- request framing and head (issue 12: the connection layer, server/http_front.cpp)
+      {"duplicate Content-Length",
+       Req("POST", T + "/reference", "{}", "application/json",
+           "Content-Length: 2\r\nContent-Length: 5\r\n"),
+       400, "bad_request"},
+      {"Transfer-Encoding folded over two lines",
+       Req("POST", T + "/reference", "{}", "application/json",
+           "Content-Length: 2\r\nTransfer-Encoding:\r\n chunked\r\n"),
+       400, "bad_request"},
+      {"101 header lines", Req("GET", "/api/health", "", "", many_headers), 431,
+       "header_too_large"},
+      {"trailing NUL after the JSON", Req("POST", T + "/reference", std::string("{\"z\":3}\0", 8)),
+       400, "bad_json"},
+      {"sweep seeds wrap at 2^64",
+       Req("POST", "/api/simulate",
+           R"({"duration":1,"seed":18446744073709551615,"sweep":{"seeds":3}})"),
+       422, "invalid"},
       // --- Host (DNS rebinding) and Origin (cross-site requests)
       {"foreign Host",
        Req("GET", "/api/health", "", "", "Host: evil.example:" + port + "\r\n", false), 421,
