@@ -6,6 +6,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "analysis_api.hpp"
 #include "sweep_runner.hpp"
 
 namespace quadlab {
@@ -412,6 +413,22 @@ void Api::BuildRoutes() {
     r.operation_id = "events";
     r.summary = "Server-Sent Events: frame (~60 Hz, id = seq), params, status; heartbeats";
     r.content_type = "text/event-stream", r.streaming = true;
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "POST", r.path = "/api/analyze", r.pattern = "/api/analyze";
+    r.operation_id = "analyze";
+    r.summary =
+        "Linear analysis at hover (or the vehicle's current point): closed-loop poles, loop "
+        "transfer broken at each plant input with gain/phase margins, disturbance responses, "
+        "linear zones (docs/analysis.md)";
+    r.request_schema = "AnalyzeRequest", r.response_schema = "AnalyzeResult";
+    r.handler = [this, lim](const ApiRequest& q) {
+      auto out = RunAnalyze(q.body, sessions_, lim);
+      if (!out) return ErrorResponse(out.error());
+      return JsonResponse(200, out.value());
+    };
     add(std::move(r));
   }
   {

@@ -353,6 +353,83 @@ Json Schemas() {
                          {"summary", {{"type", "array"}, {"items", summary_row}}},
                          {"envelope", envelope}}}};
   sc["SimulateResult"] = {{"oneOf", Json::array({Ref("Series"), Ref("SweepResult")})}};
+  {
+    // POST /api/analyze (server/analysis_api.cpp, docs/analysis.md).
+    const Json axes = StringEnum({"x", "y", "z", "roll", "pitch", "yaw"}, "axis");
+    const Json nums = {{"type", "array"}, {"items", {{"type", "number"}, {"nullable", true}}}};
+    const Json nnum = {{"type", "number"}, {"nullable", true}};
+    const Json response = {{"type", "object"},
+                           {"properties", {{"w", nums}, {"mag_db", nums}, {"phase_deg", nums}}}};
+    Json loop = response;
+    loop["description"] =
+        "L(e^{jwh}) broken at the axis's plant input (U1 for z, U2..U4 for roll, pitch, yaw, "
+        "the commanded acceleration for x, y); margins null when there is no crossing";
+    for (const char* k : {"gain_margin_db", "phase_crossover", "gain_margin_low_db",
+                          "phase_crossover_low", "phase_margin_deg", "crossover", "ms"})
+      loop["properties"][k] = nnum;
+    sc["AnalyzeRequest"] = {
+        {"type", "object"},
+        {"additionalProperties", false},
+        {"description", "Exactly one of session or scenario."},
+        {"properties",
+         {{"session", {{"type", "string"}, {"description", "a live session id"}}},
+          {"scenario", StringEnum(ScenarioIdList(), "a scenario preset (with params)")},
+          {"params", Ref("ParamPatch")},
+          {"controller",
+           {{"oneOf", Json::array({StringEnum(ControllerIdList(), "one controller"),
+                                   {{"type", "array"}, {"items", {{"type", "string"}}}}})},
+            {"description",
+             "which vehicles (session) or controllers (scenario; default pid-adrc)"}}},
+          {"operating_point",
+           {{"oneOf", Json::array({StringEnum({"hover", "current"},
+                                              "hover at the reference (default) or the "
+                                              "vehicle's current state (session only)"),
+                                   Ref("Reference")})},
+            {"description", "hover point {x, y, z, yaw}; missing fields: the current reference"}}},
+          {"axes", {{"type", "array"}, {"items", axes}}},
+          {"w_min", {{"type", "number"}, {"default", 0.01}, {"description", "rad/s"}}},
+          {"w_max",
+           {{"type", "number"},
+            {"default", 1000},
+            {"description", "rad/s; capped at 0.999 pi/dt (Nyquist)"}}},
+          {"points", {{"type", "integer"}, {"minimum", 2}, {"maximum", 2000}, {"default", 200}}},
+          {"dt",
+           {{"type", "number"},
+            {"minimum", 0.0001},
+            {"maximum", 0.01},
+            {"default", 0.001},
+            {"description", "physics step for a scenario (s)"}}}}}};
+    const Json pole = {
+        {"type", "object"},
+        {"properties",
+         {{"re", nnum},
+          {"im", nnum},
+          {"wn", nnum},
+          {"zeta", nnum},
+          {"z_re", {{"type", "number"}}},
+          {"z_im", {{"type", "number"}}},
+          {"z_abs", {{"type", "number"}}},
+          {"dominant_states", {{"type", "array"}, {"items", {{"type", "string"}}}}},
+          {"participation", nums}}},
+        {"description", "s = ln(z)/h (null for z = 0, a pure delay), wn = |s|, zeta = -Re s/|s|"}};
+    const Json vehicle = {
+        {"type", "object"},
+        {"properties",
+         {{"vehicle", {{"type", "integer"}}},
+          {"controller", {{"type", "string"}}},
+          {"h", {{"type", "number"}}},
+          {"operating_point", {{"type", "object"}}},
+          {"stable", {{"type", "boolean"}}},
+          {"spectral_radius", {{"type", "number"}}},
+          {"poles", {{"type", "array"}, {"items", pole}}},
+          {"loops", {{"type", "object"}, {"additionalProperties", loop}}},
+          {"disturbance_response", {{"type", "object"}, {"additionalProperties", response}}},
+          {"linear_zone", {{"type", "object"}}},
+          {"perturbation", {{"type", "object"}, {"additionalProperties", {{"type", "number"}}}}},
+          {"notes", {{"type", "array"}, {"items", {{"type", "string"}}}}}}}};
+    sc["AnalyzeResult"] = {{"type", "object"},
+                           {"properties", {{"vehicles", {{"type", "array"}, {"items", vehicle}}}}}};
+  }
   sc["Control"] = {
       {"type", "object"},
       {"additionalProperties", false},

@@ -119,6 +119,14 @@ class Session {
   /// with `if_unused`.
   static constexpr std::chrono::seconds kReadKeepsInUse{10};
 
+  /// Runs f(const Simulation&) under the session mutex, i.e. between two physics steps: a
+  /// consistent view of parameters, reference and vehicle states (POST /api/analyze).
+  template <class F>
+  void WithSimulation(F&& f) const {
+    std::lock_guard<std::mutex> lock(m_);
+    f(static_cast<const Simulation&>(*sim_));
+  }
+
  private:
   void Run();
   // Everything below with m_ held.
