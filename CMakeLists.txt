@@ -33,6 +33,7 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(SQLite3 REQUIRED)  # Debian libsqlite3-dev: the gain-set store (server/store/)
 find_package(httplib CONFIG QUIET)
 if(NOT TARGET httplib::httplib)
   find_package(PkgConfig REQUIRED)
@@ -56,14 +57,16 @@ set_target_properties(quadlab_baseline_c PROPERTIES C_STANDARD 99 C_STANDARD_REQ
 target_link_libraries(quadlab_baseline_c PUBLIC m)
 
 # --- server, JSON codec, CLI -------------------------------------------------
-file(GLOB QUADLAB_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.cpp)
+file(GLOB QUADLAB_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.cpp
+     ${CMAKE_SOURCE_DIR}/server/store/*.cpp)
 list(REMOVE_ITEM QUADLAB_SERVER_SOURCES ${CMAKE_SOURCE_DIR}/server/main.cpp)
 add_library(quadlab_server STATIC ${QUADLAB_SERVER_SOURCES})
-target_include_directories(quadlab_server PUBLIC ${CMAKE_SOURCE_DIR}/server)
+target_include_directories(quadlab_server PUBLIC ${CMAKE_SOURCE_DIR}/server
+                                                  ${CMAKE_SOURCE_DIR}/server/store)
 target_compile_definitions(quadlab_server PUBLIC QUADLAB_VERSION="${PROJECT_VERSION}"
                                                  QUADLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(quadlab_server PUBLIC quadlab_core nlohmann_json::nlohmann_json
-                                            httplib::httplib Threads::Threads)
+                                            httplib::httplib Threads::Threads SQLite::SQLite3)
 
 add_executable(quadlab server/main.cpp)
 target_link_libraries(quadlab PRIVATE quadlab_server)

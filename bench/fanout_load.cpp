@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -58,11 +59,17 @@ double Field(const std::string& s, const char* key, std::size_t from = 0) {
 struct Server {
   pid_t pid{-1};
   int port{0};
+  std::string data_dir;
   bool Start(const std::string& bin, int port_, const std::vector<std::string>& extra) {
     port = port_;
+    // A private data folder: a load run never writes to the user's gain sets.
+    char tmpl[] = "/tmp/quadlab-fanout-XXXXXX";
+    if (!mkdtemp(tmpl)) return false;
+    data_dir = tmpl;
     pid = fork();
     if (pid == 0) {
-      std::vector<std::string> args = {bin, "serve", "--port", std::to_string(port)};
+      std::vector<std::string> args = {bin,      "serve", "--port", std::to_string(port),
+                                       "--data", data_dir};
       args.insert(args.end(), extra.begin(), extra.end());
       std::vector<char*> argv;
       for (auto& a : args) argv.push_back(a.data());
@@ -84,6 +91,8 @@ struct Server {
       waitpid(pid, nullptr, 0);
       pid = -1;
     }
+    if (!data_dir.empty()) std::filesystem::remove_all(data_dir);
+    data_dir.clear();
   }
   double CpuSeconds() const {  // utime + stime
     std::ifstream f("/proc/" + std::to_string(pid) + "/stat");

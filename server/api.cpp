@@ -34,6 +34,16 @@ Result<std::string> Format(const ApiRequest& r) {
 
 }  // namespace
 
+std::string SourceOf(const ApiRequest& r, const std::string& fallback) {
+  const std::string& s = r.source;
+  if (s.empty() || s.size() > 32) return fallback;
+  for (char c : s)
+    if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+          c == '.' || c == ':' || c == '-'))
+      return fallback;
+  return s;
+}
+
 ApiResponse JsonResponse(int status, const Json& j) {
   ApiResponse r;
   r.status = status;
@@ -125,6 +135,7 @@ ApiOptions WithInstance(ApiOptions o) {
 Api::Api(SessionManager& sessions, ApiOptions opt)
     : sessions_(sessions), opt_(WithInstance(std::move(opt))) {
   BuildRoutes();
+  BuildGainSetRoutes();
   openapi_ = BuildOpenApi(routes_, opt_.version).dump(2);
 }
 
@@ -270,6 +281,22 @@ void Api::BuildRoutes() {
   }
   {
     Route r;
+    r.method = "GET", r.path = "/api/sessions/{id}/params/history",
+    r.pattern = SessionPath("/params/history");
+    r.operation_id = "paramHistory";
+    r.summary =
+        "Accepted parameter changes (last 1000; source from X-QuadLab-Source, drags merged), "
+        "with the undo cursor";
+    r.response_schema = "ParamHistory";
+    r.handler = [this](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      return JsonResponse(200, s.value()->ParamHistoryJson());
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
     r.method = "PATCH", r.path = "/api/sessions/{id}/params", r.pattern = SessionPath("/params");
     r.operation_id = "patchParams";
     r.summary = "Change parameters: all applied, or none and 422 listing every error";
@@ -279,7 +306,7 @@ void Api::BuildRoutes() {
       if (!s) return ErrorResponse(s.error());
       auto patch = DecodeParamPatch(q.body, lim);
       if (!patch) return ErrorResponse(patch.error());
-      auto out = s.value()->PatchParams(patch.value());
+      auto out = s.value()->PatchParams(patch.value(), SourceOf(q, "api"));
       if (!out) return ErrorResponse(out.error());
       return JsonResponse(200, out.value());
     };
@@ -366,8 +393,8 @@ void Api::BuildRoutes() {
     r.method = "POST", r.path = "/api/sessions/{id}/control", r.pattern = SessionPath("/control");
     r.operation_id = "control";
     r.summary =
-        "pause | resume | reset | step (steps) | load (scenario, controllers, seed); "
-        "time_scale";
+        "pause | resume | reset | step (steps) | load (scenario, controllers, seed) | undo | "
+        "redo | revert (to: a change id); time_scale";
     r.request_schema = "Control", r.response_schema = "Status";
     r.handler = [this, lim](const ApiRequest& q) {
       auto s = FindSession(q);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "codec.hpp"
+#include "gainset_store.hpp"
 #include "session.hpp"
 
 namespace quadlab {
@@ -21,7 +22,12 @@ struct ApiRequest {
   std::vector<std::string> captures;         // the route pattern's groups, in order
   std::map<std::string, std::string> query;  // first value of each query parameter
   std::string body;
+  std::string source;  // the X-QuadLab-Source header ("" if none): who made a change
 };
+
+/// The source of a change for the history: the request's X-QuadLab-Source if it is 1-32
+/// characters of [A-Za-z0-9_.:-], else `fallback`.
+std::string SourceOf(const ApiRequest& r, const std::string& fallback);
 
 struct ApiResponse {
   int status{200};
@@ -34,7 +40,7 @@ ApiResponse JsonResponse(int status, const Json& j);
 ApiResponse ErrorResponse(const ApiError& e);
 
 struct Route {
-  std::string method;   // GET | POST | PATCH | DELETE
+  std::string method;   // GET | POST | PUT | PATCH | DELETE
   std::string path;     // OpenAPI template, e.g. /api/sessions/{id}
   std::string pattern;  // regex for the router, groups = path parameters
   std::string operation_id;
@@ -74,8 +80,14 @@ class Api {
   /// Open SSE streams (the HTTP layer counts them against options().max_streams).
   std::atomic<std::size_t> open_streams{0};
 
+  /// The gain-set store (set once before serving; without one the gain-set routes answer 503).
+  void SetStore(std::shared_ptr<GainSetStore> store) { store_ = std::move(store); }
+  const std::shared_ptr<GainSetStore>& store() const { return store_; }
+
  private:
   void BuildRoutes();
+  void BuildGainSetRoutes();  // gainset_api.cpp (gain sets and POST /api/compare)
+  Result<Json> RunCompare(const std::string& body);
   Result<std::shared_ptr<Session>> FindSession(const ApiRequest& r) const;
 
   SessionManager& sessions_;
@@ -83,6 +95,7 @@ class Api {
   std::vector<Route> routes_;
   std::string openapi_;
   std::atomic<std::size_t> active_batches_{0};
+  std::shared_ptr<GainSetStore> store_;
 };
 
 /// Runs a decoded batch request through the core (same code path as `quadlab run`).

@@ -2,16 +2,21 @@
 // writes the series as CSV or JSON and prints a metrics table.
 #include "cli_run.hpp"
 
+#include <signal.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "codec.hpp"
+#include "gainset.hpp"
+#include "gainset_store.hpp"
 #include "sim.hpp"
 #include "sweep_runner.hpp"
 
@@ -41,6 +46,10 @@ Runs a scenario headless, faster than real time, and prints a metrics table.
   --format csv|json      series format (default: from --out's extension, else csv)
   --out FILE             write the series there ("-": standard output; the table then goes
                          to standard error)
+  --gainset NAME         fly a saved gain set (every controller key; --set still applies
+                         after it); see `quadlab gainset list`
+  --data DIR             data folder of the gain sets (default $XDG_DATA_HOME/quadlab,
+                         else ~/.local/share/quadlab)
   --quiet                no metrics table
   --list                 list scenarios and controllers
 
@@ -58,8 +67,8 @@ A single run always measures the disturbance counterfactually: peak_dev and reco
 minus the same run without the disturbance of the last onset; peak_err and err_rec_s are the raw
 |ref - y| figures, residual settling included (docs/model.md §7).
 Exit status: 0 ok, 1 some vehicle failed (diverged, or ran away: left the box of limits.box
-metres around the reference or tilted past limits.tilt; the others fly on), 2 bad arguments.
-A sweep exits 0 and flags each failed member ("failed": true).
+metres around the reference or tilted past limits.tilt; the others fly on), 2 bad arguments
+(or an unusable data folder). A sweep exits 0 and flags each failed member ("failed": true).
 )";
 
 double ParseNumber(const std::string& opt, const std::string& s) {
@@ -152,6 +161,8 @@ int Run(const std::vector<std::string>& args) {
   UncertaintyRanges ranges;
   bool sweep = false;
   bool counterfactual = false;
+  std::string gainset, data_dir;
+  bool data_given = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> std::string {
@@ -250,10 +261,43 @@ int Run(const std::vector<std::string>& args) {
           throw UsageError("--uncertainty: unknown '" + k + "' (mass, inertia, drag, disturbance)");
       }
       sweep = true;
+    } else if (a == "--gainset") {
+      gainset = value();
+      if (!IsReadableGainSetName(gainset))
+        throw UsageError("--gainset: " + GainSetNameError(gainset));
+    } else if (a == "--data") {
+      data_dir = value();
+      if (data_dir.empty()) throw UsageError("--data needs a folder");
+      data_given = true;
     } else if (a == "--quiet") {
       quiet = true;
     } else {
       throw UsageError("unknown option '" + a + "' (see --help)");
+    }
+  }
+  if (!gainset.empty() || data_given) {
+    // The store is opened only when asked for: a plain run never touches the data folder.
+    std::string why;
+    const std::string dir = ResolveDataDir(data_dir, &why);
+    if (dir.empty()) throw UsageError(why);
+    std::unique_ptr<GainSetStore> store;
+    try {
+      store = GainSetStore::Open(dir);
+    } catch (const StoreOpenError& e) {
+      throw UsageError(std::string("data: ") + e.what());
+    }
+    if (!gainset.empty()) {
+      std::optional<GainSetRecord> rec;
+      try {
+        rec = store->Get(gainset);
+      } catch (const sql::SqliteError& e) {
+        throw UsageError(std::string("data: ") + e.what());
+      }
+      if (!rec) throw UsageError("--gainset: no gain set '" + gainset + "' in " + store->path());
+      const ResolvedGains g = ResolveStoredGains(rec->values);
+      for (const auto& w : g.warnings)
+        std::fprintf(stderr, "quadlab run: gain set '%s': %s\n", gainset.c_str(), w.c_str());
+      patch.insert(patch.begin(), g.values.begin(), g.values.end());  // --set applies after it
     }
   }
   if (!format.empty() && out.empty()) out = "-";
@@ -380,6 +424,7 @@ int Run(const std::vector<std::string>& args) {
 }  // namespace
 
 int RunMain(const std::vector<std::string>& args) {
+  signal(SIGXFSZ, SIG_IGN);  // a file-size limit fails a write, it does not kill the run
   try {
     return Run(args);
   } catch (const UsageError& e) {

@@ -1057,6 +1057,12 @@ std::string_view ActionId(ControlRequest::Action a) {
       return "step";
     case ControlRequest::Action::kLoad:
       return "load";
+    case ControlRequest::Action::kUndo:
+      return "undo";
+    case ControlRequest::Action::kRedo:
+      return "redo";
+    case ControlRequest::Action::kRevert:
+      return "revert";
   }
   return "none";
 }
@@ -1070,7 +1076,7 @@ Result<ControlRequest> DecodeControl(std::string_view body, const DecodeLimits& 
     if (!j.is_object()) return BadType("the body", "a JSON object");
     if (auto e = CheckKeys(
             j, "",
-            {"action", "steps", "time_scale", "scenario", "controllers", "seed", "if_unused"}))
+            {"action", "steps", "time_scale", "scenario", "controllers", "seed", "if_unused", "to"}))
       return *e;
     ControlRequest c;
     std::optional<std::string> action;
@@ -1086,9 +1092,25 @@ Result<ControlRequest> DecodeControl(std::string_view body, const DecodeLimits& 
         c.action = A::kStep;
       else if (*action == "load")
         c.action = A::kLoad;
+      else if (*action == "undo")
+        c.action = A::kUndo;
+      else if (*action == "redo")
+        c.action = A::kRedo;
+      else if (*action == "revert")
+        c.action = A::kRevert;
       else
-        return MakeError(422, "invalid", "action must be one of pause, resume, reset, step, load",
+        return MakeError(422, "invalid",
+                         "action must be one of pause, resume, reset, step, load, undo, redo, "
+                         "revert",
                          "action");
+    }
+    if (j.contains("to") != (c.action == A::kRevert))
+      return MakeError(422, "invalid", "\"to\" (a change id) goes with action \"revert\" only",
+                       "to");
+    if (c.action == A::kRevert) {
+      std::optional<std::uint64_t> to;
+      if (auto e = ReadUnsigned(j, "", "to", 0, UINT64_MAX, to)) return *e;
+      c.revert_to = *to;
     }
     if (auto e =
             ReadNumber(j, "", "time_scale", lim.min_time_scale, lim.max_time_scale, c.time_scale))

@@ -232,9 +232,10 @@ Result<SimulateSpec> DecodeSimulateSpec(std::string_view body, const DecodeLimit
 
 /// POST .../control.
 struct ControlRequest {
-  enum class Action { kNone, kPause, kResume, kReset, kStep, kLoad };
+  enum class Action { kNone, kPause, kResume, kReset, kStep, kLoad, kUndo, kRedo, kRevert };
   Action action{Action::kNone};
   std::int64_t steps{1};
+  std::uint64_t revert_to{0};  // revert: the change id to return to (0: before the first)
   std::optional<double> time_scale;
   // load:
   std::optional<std::string> scenario;

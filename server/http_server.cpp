@@ -10,13 +10,17 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
+#include <mutex>
 #include <regex>
 #include <thread>
 
 #include "http_front.hpp"
+#include "gainset.hpp"  // params.hpp is already in through http_server.hpp
 
 namespace quadlab {
 
@@ -115,6 +119,15 @@ struct HttpServer::Impl {
   int port{-1};
   int listen_fd{-1};  // the listening socket (set by the socket-options hook)
   std::vector<std::pair<std::string, std::regex>> route_patterns;  // method, regex
+  std::shared_ptr<GainSetStore> store;
+  // Autosave (issue 15): a thread that saves each session's values when they changed.
+  std::thread autosaver;
+  std::mutex autosave_m;
+  std::condition_variable autosave_cv;
+  bool autosave_stop{false};
+  std::map<std::string, std::uint64_t> autosaved;  // session id -> param_version saved
+  bool autosave_failed{false};                     // reported once on stderr
+  void AutosaveOnce();
 
   static SessionOptions WithLimits(const ServerOptions& o) { return o.session; }
 
@@ -140,6 +153,27 @@ struct HttpServer::Impl {
   void Setup();
   void ServeEvents(const httplib::Request& req, httplib::Response& res);
 };
+
+void HttpServer::Impl::AutosaveOnce() {
+  for (const auto& s : sessions.List()) {
+    const std::uint64_t v = s->param_version();  // read first: a later change saves again
+    auto it = autosaved.find(s->id());
+    if (v == 0 || (it != autosaved.end() && it->second == v)) continue;
+    GainSetRecord r = s->GainSetSnapshot();
+    r.name = AutosaveName(s->id());
+    r.note = "autosave of session " + s->id();
+    try {
+      store->Put(r);
+      autosaved[s->id()] = v;
+      autosave_failed = false;
+    } catch (const sql::SqliteError& e) {
+      if (!autosave_failed)
+        std::fprintf(stderr, "quadlab serve: autosave of '%s' failed: %s (retrying)\n",
+                     s->id().c_str(), e.what());
+      autosave_failed = true;
+    }
+  }
+}
 
 bool HttpServer::HostAllowed(const std::string& host_header, const ServerOptions& opt, int port) {
   if (host_header.empty() || host_header.size() > 255) return false;
@@ -426,6 +460,7 @@ void HttpServer::Impl::Setup() {
       for (std::size_t i = 1; i < req.matches.size(); ++i) q.captures.push_back(req.matches[i]);
       for (const auto& [k, v] : req.params) q.query.emplace(k, v);
       q.body = req.body;
+      q.source = req.get_header_value("X-QuadLab-Source");
       ApiResponse a = handler(q);
       res.status = a.status;
       for (const auto& [k, v] : a.headers) res.set_header(k, v);
@@ -438,6 +473,8 @@ void HttpServer::Impl::Setup() {
       svr.Post(r.pattern, fn);
     else if (r.method == "PATCH")
       svr.Patch(r.pattern, fn);
+    else if (r.method == "PUT")
+      svr.Put(r.pattern, fn);
     else if (r.method == "DELETE")
       svr.Delete(r.pattern, fn);
   }
@@ -465,6 +502,19 @@ bool HttpServer::Start(std::string* error) {
     if (fs::exists(fs::path(d.opt.web_root) / "api", ec))
       return fail("web root '" + d.opt.web_root + "' contains 'api'; refusing to shadow /api");
   }
+  // The gain-set store before anything else: a data folder that cannot be used is a clear
+  // error at start, never a server that silently forgets.
+  try {
+    d.store = d.opt.data_dir.empty()
+                  ? GainSetStore::OpenInMemory()
+                  : std::shared_ptr<GainSetStore>(GainSetStore::Open(d.opt.data_dir));
+    d.store->MoveAutosavesToRestart();
+  } catch (const StoreOpenError& e) {
+    return fail("data: " + std::string(e.what()));
+  } catch (const sql::SqliteError& e) {
+    return fail("data: " + d.opt.data_dir + ": " + e.what());
+  }
+  d.api.SetStore(d.store);
   try {
     if (d.opt.create_default) d.sessions.CreateDefault();
   } catch (const std::exception& e) {
@@ -485,6 +535,15 @@ bool HttpServer::Start(std::string* error) {
   }
   if (d.listen_fd >= 0) ::listen(d.listen_fd, SOMAXCONN);  // see Setup(): backlog 5 -> 4096
   d.listener = std::thread([&d] { d.svr.listen_after_bind(); });
+  d.autosaver = std::thread([&d] {
+    std::unique_lock lk(d.autosave_m);
+    while (!d.autosave_stop) {
+      d.autosave_cv.wait_for(lk, std::chrono::milliseconds(std::max(50, d.opt.autosave_ms)));
+      lk.unlock();
+      d.AutosaveOnce();
+      lk.lock();
+    }
+  });
   for (int i = 0; i < 200 && !d.svr.is_running(); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   return true;
@@ -494,6 +553,15 @@ void HttpServer::Stop() {
   Impl& d = *impl_;
   if (d.stopped.exchange(true)) return;
   d.stopping = true;
+  if (d.autosaver.joinable()) {
+    {
+      std::lock_guard lk(d.autosave_m);
+      d.autosave_stop = true;
+    }
+    d.autosave_cv.notify_all();
+    d.autosaver.join();
+    d.AutosaveOnce();  // the last changes, before the sessions go
+  }
   d.sessions.StopAll();  // closes every hub: open streams end at once
   d.svr.Shutdown();      // closes waiting connections, shuts down the ones being answered
   d.svr.stop();

@@ -32,6 +32,13 @@ struct ServerOptions {
   int retry_ms{2000};                     // SSE retry: advice to the browser
   bool access_log{false};
   bool create_default{true};
+  /// The data folder (DIR/quadlab.db holds the gain sets). Empty: an in-memory store that
+  /// forgets at exit (in-process tests); `quadlab serve` always gives one (--data, default
+  /// $XDG_DATA_HOME/quadlab or ~/.local/share/quadlab).
+  std::string data_dir;
+  /// How often each session's changed controller values are autosaved as
+  /// "autosave:<session>" (issue 15: at most 2 s after the last change).
+  int autosave_ms{500};
   SessionOptions session{};
 };
 

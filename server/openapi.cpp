@@ -3,6 +3,7 @@
 #include <regex>
 
 #include "api.hpp"
+#include "gainset.hpp"
 
 namespace quadlab {
 
@@ -434,7 +435,14 @@ Json Schemas() {
       {"type", "object"},
       {"additionalProperties", false},
       {"properties",
-       {{"action", StringEnum({"pause", "resume", "reset", "step", "load"}, "what to do")},
+       {{"action",
+         StringEnum({"pause", "resume", "reset", "step", "load", "undo", "redo", "revert"},
+                    "what to do; undo/redo walk the change history "
+                    "(GET .../params/history), revert returns to change `to`")},
+        {"to",
+         {{"type", "integer"},
+          {"minimum", 0},
+          {"description", "action revert: the change id to return to (0: before the first)"}}},
         {"steps",
          {{"type", "integer"},
           {"minimum", 1},
@@ -531,6 +539,137 @@ Json Schemas() {
                          {"metrics", {{"type", "object"}, {"properties", axis_metrics}}}}}}}}},
                    {"disturbances", {{"type", "array"}, {"items", {{"type", "object"}}}}},
                    {"samples", {{"type", "array"}, {"items", {{"type", "object"}}}}}}}};
+  // Gain sets (issue 15): the controller keys of the table only (pid, adrc, smc, ladrc, att_pid).
+  {
+    Json gains = ParamPatchSchema();
+    Json only = Json::object();
+    for (const ParamInfo* info : GainTable()) only[info->key] = gains["properties"][info->key];
+    gains["properties"] = std::move(only);
+    gains["description"] =
+        "Controller values by key (pid.*, adrc.*, smc.*, ladrc.*, att_pid.*); keys left out "
+        "take the table's defaults. Plant and scenario keys are not gains (422 not_a_gain).";
+    sc["GainValues"] = std::move(gains);
+  }
+  const Json gainset_name = {{"type", "string"},
+                             {"pattern", "^[A-Za-z0-9 _.-]{1,64}$"},
+                             {"description",
+                              "1-64 characters of [A-Za-z0-9 _.-]; the server's own sets are "
+                              "autosave:<session> and restart:<session>"}};
+  const Json gainset_summary = {
+      {"name", gainset_name},
+      {"note", {{"type", "string"}}},
+      {"created", {{"type", "string"}, {"format", "date-time"}}},
+      {"updated", {{"type", "string"}, {"format", "date-time"}}},
+      {"controllers",
+       {{"type", "array"},
+        {"items", {{"type", "string"}}},
+        {"description", "informational: the controllers it was tuned with"}}},
+      {"scenario", {{"type", "string"}, {"description", "informational: the scenario"}}},
+      {"non_default",
+       {{"type", "integer"}, {"description", "values that differ from the defaults"}}},
+      {"reserved", {{"type", "boolean"}, {"description", "an autosave or restart point"}}}};
+  sc["GainSetList"] = {{"type", "array"},
+                       {"items", {{"type", "object"}, {"properties", gainset_summary}}}};
+  {
+    Json props = gainset_summary;
+    props["params"] = Ref("GainValues");
+    props["warnings"] = {{"type", "array"},
+                         {"items", {{"type", "string"}}},
+                         {"description",
+                          "a set saved by another version: keys unknown today, values out of "
+                          "today's range (the default is used), keys missing (defaults)"}};
+    sc["GainSet"] = {{"type", "object"}, {"properties", std::move(props)}};
+  }
+  sc["GainSetPut"] = {
+      {"type", "object"},
+      {"description",
+       "params, or from_session (a snapshot of that session's current values), not both. "
+       "201 created, 200 replaced; a rejected write changes nothing."},
+      {"properties",
+       {{"note", {{"type", "string"}, {"maxLength", 2000}}},
+        {"params", Ref("GainValues")},
+        {"from_session", {{"type", "string"}}},
+        {"controllers", {{"type", "array"}, {"items", StringEnum(ControllerIdList(), "")}}},
+        {"scenario", StringEnum(ScenarioIdList(), "")}}}};
+  sc["ParamHistory"] = {
+      {"type", "object"},
+      {"properties",
+       {{"session", {{"type", "string"}}},
+        {"capacity", {{"type", "integer"}}},
+        {"can_undo", {{"type", "boolean"}}},
+        {"can_redo", {{"type", "boolean"}}},
+        {"changes",
+         {{"type", "array"},
+          {"items",
+           {{"type", "object"},
+            {"properties",
+             {{"id", {{"type", "integer"}}},
+              {"t", {{"type", "number"}, {"description", "sim time (s)"}}},
+              {"wall", {{"type", "string"}, {"format", "date-time"}}},
+              {"source",
+               {{"type", "string"},
+                {"description",
+                 "X-QuadLab-Source of the request (page, script, ...; default api), or gainset, "
+                 "load, revert"}}},
+              {"note", {{"type", "string"}}},
+              {"undone", {{"type", "boolean"}, {"description", "undone; redo re-applies it"}}},
+              {"changes",
+               {{"type", "object"},
+                {"additionalProperties",
+                 {{"type", "object"},
+                  {"properties",
+                   {{"old", {{"type", "number"}}}, {"new", {{"type", "number"}}}}}}}}}}}}}}}}}};
+  {
+    Json side = {{"type", "object"},
+                 {"description",
+                  "exactly one of gainset, params (gains; keys left out: "
+                  "defaults), session (its current values)"},
+                 {"properties",
+                  {{"gainset", {{"type", "string"}}},
+                   {"params", Ref("GainValues")},
+                   {"session", {{"type", "string"}}}}}};
+    sc["CompareSpec"] = {
+        {"type", "object"},
+        {"required", {"a", "b"}},
+        {"additionalProperties", false},
+        {"properties",
+         {{"scenario", scenario},
+          {"duration", {{"type", "number"}, {"description", "s (default: the scenario's)"}}},
+          {"seed", {{"type", "integer"}, {"minimum", 0}}},
+          {"controller", StringEnum(ControllerIdList(), "one controller (default pid-adrc)")},
+          {"disturbances", {{"type", "array"}, {"items", Ref("DisturbanceSpec")}}},
+          {"sample_period", {{"type", "number"}}},
+          {"dt", {{"type", "number"}}},
+          {"a", side},
+          {"b", side}}}};
+    Json cell = {
+        {"type", "object"},
+        {"properties",
+         {{"a", {{"type", "number"}, {"nullable", true}}},
+          {"b", {{"type", "number"}, {"nullable", true}}},
+          {"diff", {{"type", "number"}, {"nullable", true}, {"description", "b - a"}}},
+          {"percent",
+           {{"type", "number"}, {"nullable", true}, {"description", "100 (b - a) / |a|"}}}}}};
+    Json run = {{"type", "object"},
+                {"properties",
+                 {{"series", {{"type", "object"}}},
+                  {"metrics", {{"type", "object"}}},
+                  {"status", StringEnum({"ok", "diverged"}, "")},
+                  {"warnings", {{"type", "array"}, {"items", {{"type", "string"}}}}}}}};
+    sc["CompareResult"] = {
+        {"type", "object"},
+        {"properties",
+         {{"a", run},
+          {"b", run},
+          {"delta",
+           {{"type", "object"},
+            {"description", "axis -> metric -> {a, b, diff, percent}"},
+            {"additionalProperties", {{"type", "object"}, {"additionalProperties", cell}}}}}}}};
+  }
+  sc["GainSetApply"] = {{"type", "object"},
+                        {"required", {"name"}},
+                        {"additionalProperties", false},
+                        {"properties", {{"name", {{"type", "string"}}}}}};
   return sc;
 }
 

@@ -32,7 +32,10 @@ void ServeUsage(std::FILE* f) {
       "  --max-batch-duration S   longest POST /api/simulate run in seconds (default 600)\n"
       "  --history S              seconds of samples kept per session (default 120)\n"
       "  --max-body BYTES         request body cap (default 262144)\n"
-      "  --log                    access log on stderr\n");
+      "  --data DIR               data folder: DIR/quadlab.db holds the gain sets (default\n"
+      "                           $XDG_DATA_HOME/quadlab, else ~/.local/share/quadlab)\n"
+      "  --log                    access log on stderr\n"
+      "Exit status: 0 after SIGINT/SIGTERM; 2 on bad arguments or an unusable data folder.\n");
 }
 
 std::optional<long long> ParseInt(const std::string& s, long long lo, long long hi) {
@@ -92,6 +95,9 @@ ServeArgs ParseServeArgs(const std::vector<std::string>& args) {
     } else if (a == "--bind") {
       if (v.empty()) return bad();
       opt.bind = v;
+    } else if (a == "--data") {
+      if (v.empty()) return bad();
+      opt.data_dir = v;
     } else if (a == "--web-root") {
       opt.web_root = v;
       web_root_given = true;
@@ -155,7 +161,15 @@ int ServeMain(const std::vector<std::string>& args) {
     if (parsed.show_usage) ServeUsage(stderr);
     return 2;
   }
-  const ServerOptions& opt = parsed.options;
+  ServerOptions opt = parsed.options;
+  {
+    std::string why;
+    opt.data_dir = ResolveDataDir(opt.data_dir, &why);
+    if (opt.data_dir.empty()) {
+      std::fprintf(stderr, "quadlab serve: %s\n", why.c_str());
+      return 2;
+    }
+  }
 
   // Block SIGINT/SIGTERM in every thread (the workers inherit this mask) and wait for them here.
   sigset_t set;
@@ -164,6 +178,9 @@ int ServeMain(const std::vector<std::string>& args) {
   sigaddset(&set, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   signal(SIGPIPE, SIG_IGN);
+  // A file-size limit (ulimit -f) must fail the write (EFBIG: a clear storage error), not kill
+  // the server.
+  signal(SIGXFSZ, SIG_IGN);
 
   HttpServer server(opt);
   std::string error;
@@ -172,9 +189,11 @@ int ServeMain(const std::vector<std::string>& args) {
     return 2;
   }
   const std::string host = (opt.bind == "0.0.0.0" || opt.bind == "::") ? "127.0.0.1" : opt.bind;
-  std::printf("QuadLab %s serving http://%s:%d/  (web root: %s; Ctrl-C to stop)\n", QUADLAB_VERSION,
+  std::printf("QuadLab %s serving http://%s:%d/  (web root: %s; data: %s; Ctrl-C to stop)\n",
+              QUADLAB_VERSION,
               host.find(':') != std::string::npos ? ("[" + host + "]").c_str() : host.c_str(),
-              server.port(), opt.web_root.empty() ? "placeholder page" : opt.web_root.c_str());
+              server.port(), opt.web_root.empty() ? "placeholder page" : opt.web_root.c_str(),
+              server.api().store()->path().c_str());
   std::fflush(stdout);
   int sig = 0;
   sigwait(&set, &sig);

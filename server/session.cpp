@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "gainset.hpp"
+
 namespace quadlab {
 
 // ---------------------------------------------------------------------------------------------
@@ -81,6 +83,101 @@ bool SseHub::closed() const {
 std::uint64_t SseHub::frame_seq() const {
   std::lock_guard lk(m_);
   return frame_seq_;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Change history
+
+namespace {
+std::int64_t WallMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+}  // namespace
+
+void ChangeHistory::Record(const Params& before, const Params& after, double t,
+                           const std::string& source, const std::string& note, bool mergeable,
+                           std::chrono::steady_clock::time_point now) {
+  std::vector<ParamChange::Key> keys;
+  Params b = before, a = after;  // GetParam reads through the table's non-const accessors
+  for (const auto& info : ParamTable()) {
+    const double x = GetParam(b, info), y = GetParam(a, info);
+    if (x != y) keys.push_back({info.key, x, y});
+  }
+  if (keys.empty()) return;
+  const bool had_undone = cursor_ < ring_.size();
+  ring_.erase(ring_.begin() + static_cast<std::ptrdiff_t>(cursor_), ring_.end());  // no redo
+  if (mergeable && !had_undone && !ring_.empty()) {
+    ParamChange& last = ring_.back();
+    bool same = last.source == source && last.note == note && last.keys.size() == keys.size() &&
+                std::chrono::duration<double>(now - last.last).count() <= kMergeWindow;
+    for (std::size_t i = 0; same && i < keys.size(); ++i) same = last.keys[i].key == keys[i].key;
+    if (same) {
+      for (std::size_t i = 0; i < keys.size(); ++i) last.keys[i].after = keys[i].after;
+      last.last = now;
+      last.t = t;
+      last.wall_ms = WallMs();
+      return;
+    }
+  }
+  ParamChange c;
+  c.id = next_id_++;
+  c.t = t;
+  c.wall_ms = WallMs();
+  c.source = source;
+  c.note = note;
+  c.keys = std::move(keys);
+  c.last = now;
+  ring_.push_back(std::move(c));
+  while (ring_.size() > kCapacity) ring_.pop_front();
+  cursor_ = ring_.size();
+}
+
+const ParamChange* ChangeHistory::UndoTarget() const {
+  return cursor_ == 0 ? nullptr : &ring_[cursor_ - 1];
+}
+
+const ParamChange* ChangeHistory::RedoTarget() const {
+  return cursor_ >= ring_.size() ? nullptr : &ring_[cursor_];
+}
+
+bool ChangeHistory::ValuesAt(std::uint64_t id, Params* p) const {
+  std::size_t stop = 0;  // records [stop, cursor_) are reverted
+  if (id != 0) {
+    bool found = false;
+    for (std::size_t i = 0; i < cursor_; ++i)
+      if (ring_[i].id == id) stop = i + 1, found = true;
+    if (!found) return false;
+  }
+  for (std::size_t i = cursor_; i-- > stop;)
+    for (const auto& k : ring_[i].keys) FindParam(k.key)->ref(*p) = k.before;
+  return true;
+}
+
+void ChangeHistory::Clear() {
+  ring_.clear();
+  cursor_ = 0;
+}
+
+Json ChangeHistory::ToJson() const {
+  Json list = Json::array();
+  for (std::size_t i = 0; i < ring_.size(); ++i) {
+    const ParamChange& c = ring_[i];
+    Json keys = Json::object();
+    for (const auto& k : c.keys) keys[k.key] = Json{{"old", Num(k.before)}, {"new", Num(k.after)}};
+    list.push_back(Json{{"id", c.id},
+                        {"t", Num(c.t)},
+                        {"wall", IsoTime(c.wall_ms)},
+                        {"source", c.source},
+                        {"note", c.note},
+                        {"undone", i >= cursor_},
+                        {"changes", std::move(keys)}});
+  }
+  return Json{{"capacity", kCapacity},
+              {"can_undo", cursor_ > 0},
+              {"can_redo", cursor_ < ring_.size()},
+              {"changes", std::move(list)}};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -365,9 +462,46 @@ Json Session::ParamsJson() const {
   return ParamsToJson(sim_->params());
 }
 
-Result<Json> Session::PatchParams(const ParamPatchRequest& req) {
+GainSetRecord Session::GainSetSnapshot() const {
   std::lock_guard lk(m_);
+  GainSetRecord r;
+  for (auto k : sim_->config().controllers)
+    r.controllers += (r.controllers.empty() ? "" : ",") + std::string(ControllerId(k));
+  r.scenario = sim_->config().scenario;
+  r.values = GainValuesOf(sim_->params());
+  return r;
+}
+
+Json Session::ParamHistoryJson() const {
+  std::lock_guard lk(m_);
+  Json j = changes_.ToJson();
+  j["session"] = id_;
+  return j;
+}
+
+std::uint64_t Session::param_version() const {
+  std::lock_guard lk(m_);
+  return param_version_;
+}
+
+void Session::SetValuesLocked(const Params& values, const std::string& source,
+                              const std::string& note) {
+  const Params before = sim_->params();
+  sim_->params() = values;
+  changes_.Record(before, values, sim_->time(), source, note, false);
+  ++param_version_;
+  PublishParamsLocked();
+}
+
+Result<Json> Session::PatchParams(const ParamPatchRequest& req, const std::string& source) {
+  std::lock_guard lk(m_);
+  const Params before = sim_->params();
   if (auto e = ApplyPatchRequest(sim_->params(), req)) return *e;
+  // A gain-set apply is one change of its own; page and script edits merge into drags.
+  const bool is_gainset = source.rfind("gainset:", 0) == 0;
+  changes_.Record(before, sim_->params(), sim_->time(), is_gainset ? "gainset" : source,
+                  is_gainset ? source.substr(8) : std::string(), !is_gainset);
+  ++param_version_;
   Json changed = Json::object();
   for (const auto& [k, v] : req.values) {
     if (const ParamInfo* info = FindParam(k)) changed[k] = Num(GetParam(sim_->params(), *info));
@@ -469,9 +603,35 @@ Result<Json> Session::Control(const ControlRequest& c) {
     } catch (const std::invalid_argument& e) {
       return MakeError(422, "invalid", e.what());
     }
+    const Params before = sim_->params();
     sim_ = std::move(next);
     ResetHistoryLocked();
+    changes_.Record(before, sim_->params(), 0.0, "load", cfg.scenario, false);
+    ++param_version_;
     PublishParamsLocked();
+  }
+  if (c.action == A::kUndo || c.action == A::kRedo || c.action == A::kRevert) {
+    Params target = sim_->params();
+    std::string note;
+    if (c.action == A::kRevert) {
+      if (!changes_.ValuesAt(c.revert_to, &target))
+        return MakeError(404, "not_found",
+                         "no applied change " + std::to_string(c.revert_to) + " in the history",
+                         "to");
+      // Returning to a point is itself one change (so it can be undone).
+      note = "to #" + std::to_string(c.revert_to);
+      SetValuesLocked(target, "revert", note);
+    } else {
+      const bool undo = c.action == A::kUndo;
+      const ParamChange* rec = undo ? changes_.UndoTarget() : changes_.RedoTarget();
+      if (!rec)
+        return MakeError(409, "conflict", undo ? "nothing to undo" : "nothing to redo", "action");
+      for (const auto& k : rec->keys) FindParam(k.key)->ref(target) = undo ? k.before : k.after;
+      sim_->params() = target;
+      changes_.MoveCursor(undo ? -1 : +1);
+      ++param_version_;
+      PublishParamsLocked();
+    }
   }
   touched_ = true;  // every other accepted control request is a change
   if (c.time_scale) time_scale_ = *c.time_scale;
@@ -499,6 +659,9 @@ Result<Json> Session::Control(const ControlRequest& c) {
       break;
     case A::kLoad:
     case A::kNone:
+    case A::kUndo:
+    case A::kRedo:
+    case A::kRevert:
       break;
   }
   WakeLocked();

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "codec.hpp"
+#include "gainset_store.hpp"
 #include "sim.hpp"
 
 namespace quadlab {
@@ -65,6 +66,54 @@ struct SessionOptions {
   DecodeLimits limits{};
 };
 
+/// One accepted parameter change (issue 15): who, when, and every key's old -> new value.
+struct ParamChange {
+  struct Key {
+    std::string key;
+    double before, after;
+  };
+  std::uint64_t id{0};
+  double t{0};              // sim time (s)
+  std::int64_t wall_ms{0};  // Unix time (ms)
+  std::string source;       // X-QuadLab-Source (page, script, ...), gainset, load, revert
+  std::string note;         // e.g. the gain set's name
+  std::vector<Key> keys;
+  std::chrono::steady_clock::time_point last;  // of the latest merged change
+};
+
+/// The change history of a session: a bounded ring with an undo cursor. Records before the
+/// cursor are applied, records from it on have been undone (redo re-applies them); a new
+/// change drops the undone ones. Consecutive changes of the same keys from the same source
+/// within `merge_window` merge into one record (one slider drag = one undo).
+class ChangeHistory {
+ public:
+  static constexpr std::size_t kCapacity = 1000;
+  static constexpr double kMergeWindow = 1.0;  // s
+
+  /// Records the difference between `before` and `after` (no record if nothing changed).
+  void Record(const Params& before, const Params& after, double t, const std::string& source,
+              const std::string& note, bool mergeable,
+              std::chrono::steady_clock::time_point now = std::chrono::steady_clock::now());
+  /// The record undo would revert / redo would re-apply (nullptr if none).
+  const ParamChange* UndoTarget() const;
+  const ParamChange* RedoTarget() const;
+  void MoveCursor(int delta) {
+    cursor_ = static_cast<std::size_t>(static_cast<long>(cursor_) + delta);
+  }
+  /// The values of `current` as they were right after change `id` (0: before the first kept
+  /// change); false if `id` is not an applied record in the ring.
+  bool ValuesAt(std::uint64_t id, Params* current) const;
+  void Clear();
+  Json ToJson() const;
+  std::size_t size() const { return ring_.size(); }
+  std::size_t cursor() const { return cursor_; }
+
+ private:
+  std::deque<ParamChange> ring_;
+  std::size_t cursor_{0};
+  std::uint64_t next_id_{1};
+};
+
 /// What a session answers for the list endpoint.
 struct SessionInfo {
   std::string id, scenario;
@@ -102,13 +151,22 @@ class Session {
   std::string Snapshot() const;
   Json ParamsJson() const;
   /// All or nothing; on success publishes `event: params` and returns the changed values.
-  Result<Json> PatchParams(const ParamPatchRequest& req);
+  /// `source` names who made the change (X-QuadLab-Source: page, script, gainset, ...).
+  Result<Json> PatchParams(const ParamPatchRequest& req, const std::string& source = "api");
+  /// The current controller values with the session's controllers and scenario (a gain set
+  /// without a name).
+  GainSetRecord GainSetSnapshot() const;
   Result<Json> SetReference(const ReferencePatch& r);
   Json DisturbancesJson() const;
   Result<std::uint64_t> AddDisturbance(const DisturbanceSpec& s);
   bool RemoveDisturbance(std::uint64_t id);
   void ClearDisturbances();
-  /// pause / resume / reset / step / load / time_scale. Returns the new status object.
+  /// GET .../params/history: {"session","cursor","changes":[...]} (docs/api.md).
+  Json ParamHistoryJson() const;
+  /// Counts every accepted parameter change (the autosaver saves when it moves).
+  std::uint64_t param_version() const;
+  /// pause / resume / reset / step / load / time_scale / undo / redo / revert. Returns the new
+  /// status object.
   Result<Json> Control(const ControlRequest& c);
   /// Recorded samples with t > since, per vehicle, with current metrics; and the run's meta.
   std::vector<SeriesResult> History(double since, BatchMeta* meta) const;
@@ -137,6 +195,8 @@ class Session {
   void WakeLocked();  // dirty_ and wake the session thread
   void PublishStatusLocked(std::string_view why);
   void PublishParamsLocked();
+  /// Applies `values` (already valid) as one recorded change from `source`.
+  void SetValuesLocked(const Params& values, const std::string& source, const std::string& note);
   void ResetHistoryLocked();
   Json StatusJsonLocked() const;
   FrameMeta MetaLocked() const;
@@ -161,6 +221,8 @@ class Session {
   std::vector<std::vector<Sample>> pending_;  // per vehicle, since the last frame
   std::vector<std::deque<Sample>> history_;   // per vehicle ring buffer
   std::size_t history_cap_{12000};
+  ChangeHistory changes_;
+  std::uint64_t param_version_{0};
 
   bool stop_{false};
   std::thread thread_;

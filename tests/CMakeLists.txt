@@ -15,6 +15,8 @@ if(SERVER_TEST_SOURCES)
   target_link_libraries(server_tests PRIVATE quadlab_server GTest::gtest_main)
   # The slow-client test runs the real binary (SIGTERM through ServeMain).
   target_compile_definitions(server_tests PRIVATE QUADLAB_BINARY="$<TARGET_FILE:quadlab>")
+  # The binary, for the tests that start `quadlab serve` as a process (exit codes, kill -9).
+  target_compile_definitions(server_tests PRIVATE QUADLAB_BIN="$<TARGET_FILE:quadlab>")
   add_dependencies(server_tests quadlab)
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
 endif()

@@ -76,10 +76,14 @@ function freePort() {
 }
 
 const serverLog = fs.createWriteStream(path.join(ARTIFACTS, 'browser-server.log'));
+// Its own data folder (gain sets): never the user's ~/.local/share/quadlab. Kept across the
+// restarts of one run (restore after a restart is tested), removed at exit.
+const DATA_DIR = fs.mkdtempSync(path.join(os.tmpdir(), 'quadlab-browser-data-'));
+process.on('exit', () => { try { fs.rmSync(DATA_DIR, { recursive: true, force: true }); } catch { /* gone */ } });
 let server = null;
 
 async function startServer(port) {
-  const child = spawn(QUADLAB, ['serve', '--port', String(port), '--web-root', WEB_ROOT], { stdio: ['ignore', 'pipe', 'pipe'] });
+  const child = spawn(QUADLAB, ['serve', '--port', String(port), '--web-root', WEB_ROOT, '--data', DATA_DIR], { stdio: ['ignore', 'pipe', 'pipe'] });
   child.stdout.pipe(serverLog, { end: false });
   child.stderr.pipe(serverLog, { end: false });
   let exited = null;
