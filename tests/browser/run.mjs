@@ -404,6 +404,70 @@ await check('a disturbance button creates the disturbance on the server and it s
     listOf(await api(port, 'GET', `/api/sessions/${SESSION}/disturbances`), 'disturbances').length === 0, 5000);
 });
 
+// --- tuning workbench (issue 15): web/js/workbench.js ------------------------------------------
+const paramValue = async (key) => listOf(await api(port, 'GET', `/api/sessions/${SESSION}/params`), 'params').find((p) => p.key === key).value;
+const K1 = 'adrc.roll.k1';
+
+await check('a gain set saved from the page is listed after a reload and applies', async () => {
+  await page.click('#tab-tune');
+  await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [K1]: 7.7 });
+  await page.fill('#wb-name', 'bt set 1');
+  await page.fill('#wb-note', 'from the browser test');
+  await page.click('#wb-save');
+  const saved = await until('the set on the server', async () => {
+    try { return await api(port, 'GET', '/api/gainsets/bt%20set%201'); } catch { return null; }
+  }, 5000);
+  assert(saved.params[K1] === 7.7 && saved.note === 'from the browser test', JSON.stringify(saved).slice(0, 200));
+  await page.reload({ waitUntil: 'load' });
+  await until('live', () => q(() => window.quadlab?.connection === 'live'), 10000);
+  await page.click('#tab-tune');
+  await until('the set in the list', () => q(() => !!document.querySelector('#wb-sets li[data-name="bt set 1"]')), 5000);
+  await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [K1]: 6.1 });
+  await page.click('#wb-sets li[data-name="bt set 1"] .wb-apply');
+  await until('the set applied on the server', async () => (await paramValue(K1)) === 7.7, 5000);
+});
+
+await check('Undo and Redo (buttons, Ctrl+Z, Ctrl+Shift+Z) walk the change history', async () => {
+  await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [K1]: 8.8 });
+  await until('the change in the log', () => q(() => /adrc\.roll\.k1 7\.7→8\.8/.test(document.querySelector('#wb-log')?.textContent || '')), 5000);
+  await page.click('#wb-undo');
+  await until('undo on the server', async () => (await paramValue(K1)) === 7.7, 5000);
+  await q(() => document.activeElement?.blur());
+  await page.keyboard.press('Control+Shift+Z');
+  await until('redo on the server', async () => (await paramValue(K1)) === 8.8, 5000);
+  await page.keyboard.press('Control+Z');
+  await until('Ctrl+Z undo on the server', async () => (await paramValue(K1)) === 7.7, 5000);
+  await until('the undone entry greyed', () => q(() => !!document.querySelector('#wb-log li.undone')), 5000);
+  // One click on an entry returns the gains to that point (itself one change).
+  const first = await q(() => [...document.querySelectorAll('#wb-log li[data-id]')].filter((li) => !li.classList.contains('undone')).at(-1)?.dataset.id);
+  assert(first, 'no entry to click');
+  const h0 = (await api(port, 'GET', `/api/sessions/${SESSION}/params/history`)).changes.length;
+  await page.click(`#wb-log li[data-id="${first}"] button`);
+  await until('a revert record', async () => {
+    const h = await api(port, 'GET', `/api/sessions/${SESSION}/params/history`);
+    return h.changes.at(-1).source === 'revert' && h.changes.length >= h0;
+  }, 5000);
+});
+
+await check('the Compare panel runs A against B and colours the delta table', async () => {
+  await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [K1]: 12 });
+  await page.selectOption('#wb-a', 'bt set 1');
+  await page.fill('#wb-duration', '6');
+  await page.click('#wb-run');
+  await until('the delta table', () => q(() => document.querySelectorAll('#wb-delta tr[data-metric]').length > 20), 20000);
+  const d = await q(() => ({
+    rows: document.querySelectorAll('#wb-delta tr[data-metric]').length,
+    coloured: document.querySelectorAll('#wb-delta tr.better, #wb-delta tr.worse').length,
+    plots: document.querySelectorAll('#wb-plots .wb-plot canvas').length,
+    roll: document.querySelector('#wb-delta tr[data-axis="roll"][data-metric="iae"]')?.className,
+  }));
+  assert(d.plots >= 3, `only ${d.plots} compare plots`);
+  assert(d.coloured > 0 && (d.roll === 'better' || d.roll === 'worse'), JSON.stringify(d));
+  await shot('compare.png');
+  await page.click('#wb-revert-a');
+  await until('Revert to A applied the set', async () => (await paramValue(K1)) === 7.7, 5000);
+});
+
 await check('the page reconnects after the server is killed and restarted on the same port', async () => {
   // A non-default value that the restarted server will not have: the page must re-fetch params.
   const table = listOf(await api(port, 'GET', `/api/sessions/${SESSION}/params`), 'params');
@@ -429,6 +493,27 @@ await check('the page reconnects after the server is killed and restarted on the
   await sleep(500);
   assert(consoleErrors.length === 0, `console errors: ${consoleErrors.join(' | ')}`);
   await shot('reconnected.png');
+});
+
+await check('after a restart the page offers the gains from before it, in one click', async () => {
+  await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [K1]: 9.3 });
+  await until('the autosave', async () => {
+    try { return (await api(port, 'GET', '/api/gainsets/autosave:default')).params[K1] === 9.3; } catch { return false; }
+  }, 5000);
+  expectNetworkErrors = true;
+  const killed = server;
+  killed.kill('SIGKILL');
+  await new Promise((r) => (killed.exitCode !== null || killed.signalCode !== null ? r() : killed.once('exit', r)));
+  server = await startServer(port);
+  await page.reload({ waitUntil: 'load' });
+  await until('live', () => q(() => window.quadlab?.connection === 'live'), 15000);
+  expectNetworkErrors = false;
+  assert((await paramValue(K1)) !== 9.3, 'the restarted server already has the value');
+  await page.click('#tab-tune');
+  await until('the restore offer', () => q(() => !document.querySelector('#wb-restore')?.hidden), 8000);
+  await page.click('#wb-restore-btn');
+  await until('the gains restored', async () => (await paramValue(K1)) === 9.3, 5000);
+  await until('the offer gone', () => q(() => document.querySelector('#wb-restore')?.hidden), 5000);
 });
 
 if (args.screenshot) {

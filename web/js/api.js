@@ -14,7 +14,8 @@ export class ApiError extends Error {
 }
 
 async function request(method, path, body) {
-  const init = { method, headers: {} };
+  // Every change the page makes is recorded as coming from `page` (the change history).
+  const init = { method, headers: { 'X-QuadLab-Source': 'page' } };
   if (body !== undefined) {
     init.headers['Content-Type'] = 'application/json';
     init.body = JSON.stringify(body);
@@ -70,6 +71,14 @@ export class Api {
   /** A batch run outside any session: {scenario, controllers, duration, seed, ...} → series + metrics. */
   simulate(spec) { return request('POST', '/api/simulate', spec); }
   eventsUrl() { return `${this.base}/events`; }
+  // Tuning workbench (issue 15): gain sets, the change history, A/B comparison.
+  paramHistory() { return request('GET', `${this.base}/params/history`); }
+  async gainsets() { return listOf(await request('GET', '/api/gainsets'), 'gainsets'); }
+  gainset(name) { return request('GET', `/api/gainsets/${encodeURIComponent(name)}`); }
+  putGainSet(name, body) { return request('PUT', `/api/gainsets/${encodeURIComponent(name)}`, body); }
+  deleteGainSet(name) { return request('DELETE', `/api/gainsets/${encodeURIComponent(name)}`); }
+  applyGainSet(name) { return request('POST', `${this.base}/gainset`, { name }); }
+  compare(spec) { return request('POST', '/api/compare', spec); }
 }
 
 /**

@@ -7,6 +7,7 @@ import { DisturbancePanel } from './disturbance_panel.js';
 import { FlightPanel } from './flight_panel.js';
 import { MetricsTable } from './metrics_table.js';
 import { PaperView } from './paper_view.js';
+import { Workbench } from './workbench.js';
 import { fmt } from './units.js';
 
 const $ = (id) => document.getElementById(id);
@@ -28,6 +29,7 @@ function toast(msg, kind = 'error') {
 const scene = new Scene3D($('scene'), $('legend3d'), $('hud3d'));
 const plots = new Plots($('plot-grid'));
 const params = new ParamsPanel($('pane-gains'), api, toast);
+const workbench = new Workbench($('pane-tune'), api, toast);
 const disturbances = new DisturbancePanel($('pane-dist'), api, toast);
 const flight = new FlightPanel($('pane-flight'), api, toast, () => { plots.clear(); scene.clearTrails(); });
 const metrics = new MetricsTable($('metrics'));
@@ -263,7 +265,7 @@ let paramsLoaded = false;
 const stream = new Stream(api.eventsUrl(), {
   onState: setConn,
   onFrame,
-  onParams: (d) => params.onEvent(d),
+  onParams: (d) => { params.onEvent(d); workbench.onParams(); },
   onStatus: (d) => { if (d && d.status && lastFrame) updateReadouts({ ...lastFrame, ...d }); },
   onOpen: async (again) => {
     if (!again) await firstView();  // before any read: a read counts as use
@@ -274,6 +276,7 @@ const stream = new Stream(api.eventsUrl(), {
       params.refresh();
     }
     loadStatic();
+    workbench.refresh();
     needBackfill = true;
     checkInstance(again);
     if (again) toast('Reconnected to the server', 'info');
@@ -294,7 +297,7 @@ if (location.hash === '#paper') setMode('paper');
 
 // Introspection for the browser tests and the console (read-only use).
 window.quadlab = {
-  api, plots, scene, params, disturbances, stream, paper,
+  api, plots, scene, params, disturbances, stream, paper, workbench,
   get mode() { return mode; },
   get frames() { return frames; },
   get lastFrame() { return lastFrame; },
