@@ -143,7 +143,9 @@ TEST_F(Hostile, SecondServerOnTheSamePortFailsWithAddressInUse) {
   // the thread that calls it).
   int rc = -1;
   std::thread t([&] {
-    rc = ServeMain({"--port", std::to_string(Port()), "--web-root", (dir_ / "web").string()});
+    // Its own --data: never the user's ~/.local/share/quadlab (the store opens before the bind).
+    rc = ServeMain({"--port", std::to_string(Port()), "--web-root", (dir_ / "web").string(),
+                    "--data", (dir_ / "data").string()});
   });
   t.join();
   EXPECT_EQ(rc, 2);
