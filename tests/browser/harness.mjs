@@ -4,6 +4,7 @@
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import net from 'node:net';
+import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
@@ -65,8 +66,13 @@ export function freePort() {
 }
 
 /** `quadlab serve` on `port`; resolves once /api/health answers. */
+// Its own data folder (gain sets), never the user's ~/.local/share/quadlab; removed at exit.
+const DATA_DIR = fs.mkdtempSync(path.join(os.tmpdir(), 'quadlab-ux-data-'));
+process.on('exit', () => { try { fs.rmSync(DATA_DIR, { recursive: true, force: true }); } catch { /* gone */ } });
+
 export async function startServer({ QUADLAB, WEB_ROOT }, port, log, extra = []) {
-  const child = spawn(QUADLAB, ['serve', '--port', String(port), '--web-root', WEB_ROOT, ...extra], { stdio: ['ignore', 'pipe', 'pipe'] });
+  const data = extra.includes('--data') ? [] : ['--data', DATA_DIR];
+  const child = spawn(QUADLAB, ['serve', '--port', String(port), '--web-root', WEB_ROOT, ...data, ...extra], { stdio: ['ignore', 'pipe', 'pipe'] });
   child.stdout.pipe(log, { end: false });
   child.stderr.pipe(log, { end: false });
   let exited = null;
