@@ -351,7 +351,12 @@ TEST(Faults, ClientThatStopsReadingIsDroppedWithoutSlowingOthers) {
   load.Stop();
   std::printf("[ faults  ] load meter: %.0f %% of its ticks, max gap %.0f ms\n", 100 * fraction,
               meter_gap * 1000);
+  // A writer blocked by the stalled reader shows as a gap of about the 2 s write timeout; that
+  // is what the gap bound catches. The rate floor is lower for the heavy session (4 vehicles at
+  // 10x, CPU-bound: on a loaded machine its own steps, not the stalled reader, slow it; measured
+  // 44 Hz at load 24 while the light session and the meter kept 58 Hz and 98 %).
   for (auto* tap : {&same, &other}) {
+    const double floor_hz = kSanitized ? 30.0 : tap == &same ? 35.0 : 50.0;
     const auto t = tap->frame_times();
     ASSERT_GT(t.size(), 30u);
     const double span = Seconds(t.back() - t.front());
@@ -361,7 +366,7 @@ TEST(Faults, ClientThatStopsReadingIsDroppedWithoutSlowingOthers) {
       max_gap = std::max(max_gap, Seconds(t[i] - t[i - 1]));
     std::printf("[ faults  ] good client: %.1f Hz over %.2f s, max gap %.0f ms\n", rate, span,
                 max_gap * 1000);
-    EXPECT_GT(rate, (kSanitized ? 30.0 : 50.0) * fraction);
+    EXPECT_GT(rate, floor_hz * fraction);
     EXPECT_LT(rate, 70.0);
     EXPECT_LT(max_gap, (kSanitized ? 1.0 : 0.25) + 2 * meter_gap);
   }

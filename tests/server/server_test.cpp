@@ -599,11 +599,25 @@ TEST_F(ServerTest, FramesAt60HzWithIncreasingIdAndWallClockTime) {
     const Json first = Json::parse(frames[1].data), last = Json::parse(frames.back().data);
     EXPECT_EQ(last["seq"].get<std::uint64_t>(), std::stoull(frames.back().id));
     const double sim = last["t"].get<double>() - first["t"].get<double>();
-    // Samples since the previous frame: about 100 Hz / 60 Hz per frame, none lost.
-    std::size_t n = 0;
-    for (std::size_t i = 2; i < frames.size(); ++i)
-      n += Json::parse(frames[i].data)["samples"][0]["t"].size();
-    EXPECT_NEAR(static_cast<double>(n), sim / 0.01, 3.0);
+    // Samples since the previous frame: about 100 Hz / 60 Hz per frame, none lost. A reader
+    // that lags gets the latest frame only (docs/api.md), so frames may be skipped under load:
+    // count over consecutive ids only, each pair within one sample of (t_i - t_{i-1}) / 0.01.
+    std::size_t n = 0, pairs = 0;
+    double consecutive_sim = 0;
+    double prev_t = first["t"].get<double>();
+    for (std::size_t i = 2; i < frames.size(); ++i) {
+      const Json f = Json::parse(frames[i].data);
+      const double t = f["t"].get<double>();
+      if (std::stoull(frames[i].id) == std::stoull(frames[i - 1].id) + 1) {
+        n += f["samples"][0]["t"].size();
+        consecutive_sim += t - prev_t;
+        ++pairs;
+      }
+      prev_t = t;
+    }
+    ASSERT_GT(pairs, 10u);
+    const double gaps = static_cast<double>(frames.size() - 2 - pairs);
+    EXPECT_NEAR(static_cast<double>(n), consecutive_sim / 0.01, 3.0 + gaps);
     const bool ok = rate > 40.0 * fraction && rate < 80.0 && std::fabs(sim / span - 1) < 0.2 &&
                     last["rtf"].get<double>() > 0.7 * fraction;
     std::printf("[ frames  ] %.1f Hz, sim/wall %.3f, rtf %.2f; load meter %.0f %%\n", rate,

@@ -15,6 +15,7 @@
 
 #include "http_server.hpp"
 #include "net_support.hpp"
+#include "temp_dir.hpp"
 
 extern char** environ;
 
@@ -233,14 +234,14 @@ struct Child {
   int port{-1};
 };
 
-Child SpawnServe() {
+Child SpawnServe(const std::string& data_dir) {
   int out[2];
   if (::pipe(out) != 0) return {};
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_adddup2(&fa, out[1], 1);
   posix_spawn_file_actions_addclose(&fa, out[0]);
-  std::vector<std::string> args = {QUADLAB_BINARY, "serve", "--port", "0"};
+  std::vector<std::string> args = {QUADLAB_BINARY, "serve", "--port", "0", "--data", data_dir};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -276,7 +277,8 @@ int WaitExit(pid_t pid, double seconds) {
 // stream keeps >= 55 frames/s, and SIGTERM ends the server within 2 s.
 TEST(SlowClients, ThreeHundredTricklersStarveNothingAndSigtermIsPrompt) {
   if (testnet::kSanitized) GTEST_SKIP() << "timing target: Release only";
-  Child srv = SpawnServe();
+  testing_support::TempDir data("quadlab_slow");  // never the user's data folder
+  Child srv = SpawnServe(data.path());
   ASSERT_GT(srv.pid, 0);
   if (srv.port <= 0) {
     ::kill(srv.pid, SIGKILL);

@@ -133,6 +133,9 @@ struct Proc {
 /// Starts `quadlab serve --port 0 --data dir` and reads its port from the first line.
 Proc StartServe(const std::string& dir, const TempDir& logs) {
   const std::string out = logs / "serve.out";
+  // Emptied here, before the fork: a restart must not read the previous server's port line
+  // before the child's O_TRUNC.
+  ::close(::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644));
   Proc p;
   p.pid = fork();
   if (p.pid == 0) {
@@ -192,7 +195,8 @@ TEST(StoreCrashTest, EveryAcknowledgedSetSurvivesKillNine) {
   std::size_t same = 0;
   for (const auto& [name, body] : acked) {
     auto r = c.Get("/api/gainsets/" + name);
-    ASSERT_TRUE(r);
+    ASSERT_TRUE(r) << name << ": " << httplib::to_string(r.error()) << "\n"
+                   << ReadAll(logs / "serve.out");
     EXPECT_EQ(r->status, 200) << name;
     EXPECT_EQ(r->body, body) << name;  // byte-equal to what the PUT answered
     same += r->body == body;

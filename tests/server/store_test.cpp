@@ -283,10 +283,12 @@ TEST(GainSetRulesTest, GainKeysAreTheControllerGroupsOnly) {
   EXPECT_FALSE(IsGainKey("plant.dI"));
   EXPECT_FALSE(IsGainKey("plant.m"));
   EXPECT_FALSE(IsGainKey("metrics.band"));
+  EXPECT_FALSE(IsGainKey("limits.box"));
   EXPECT_FALSE(IsGainKey("adrc.roll.nope"));
   std::size_t n = 0;
   for (const auto& info : ParamTable())
-    n += info.key.rfind("plant.", 0) != 0 && info.key.rfind("metrics.", 0) != 0;
+    n += info.key.rfind("plant.", 0) != 0 && info.key.rfind("metrics.", 0) != 0 &&
+         info.key.rfind("limits.", 0) != 0;
   EXPECT_EQ(GainTable().size(), n);
 }
 

@@ -86,9 +86,13 @@ void CompareCsv(const std::string& csv, const std::vector<SeriesResult>& want) {
   std::string line;
   ASSERT_TRUE(std::getline(in, line));
   const auto header = testrec::SplitCsv(line);
-  ASSERT_EQ(header.size(), SampleFields().size() + 1) << line;
+  // t, controller, the sample fields, then status and reason (empty on every sample row; a
+  // failed vehicle's closing row fills them, docs/api.md).
+  ASSERT_EQ(header.size(), SampleFields().size() + 3) << line;
   EXPECT_EQ(header[0], "t");
   EXPECT_EQ(header[1], "controller");
+  EXPECT_EQ(header[header.size() - 2], "status");
+  EXPECT_EQ(header.back(), "reason");
   // Column index of each field by its header name.
   std::map<std::string, std::size_t> col;
   for (std::size_t c = 0; c < header.size(); ++c) col[header[c]] = c;
@@ -102,6 +106,8 @@ void CompareCsv(const std::string& csv, const std::vector<SeriesResult>& want) {
       const auto cells = testrec::SplitCsv(line);
       ASSERT_EQ(cells.size(), header.size()) << line;
       EXPECT_EQ(cells[1], ControllerId(v.kind));
+      EXPECT_EQ(cells[cells.size() - 2], "") << "status on a sample row";
+      EXPECT_EQ(cells.back(), "") << "reason on a sample row";
       for (const Field& f : SampleFields()) {
         const double got = testrec::CsvValue(cells[col[f.name]]), w = f.get(s);
         const bool same = std::isfinite(w) ? got == w : cells[col[f.name]].empty();
