@@ -272,7 +272,9 @@ Json AxisMetricsToJson(const AxisMetrics& m) {
               {"peak_error", Num(m.peak_error)},
               {"error_recovery_time", Num(m.error_recovery_time)},
               {"onset_peak_deviation", Num(m.onset_peak_deviation)},
-              {"onset_recovery_time", Num(m.onset_recovery_time)}};
+              {"onset_recovery_time", Num(m.onset_recovery_time)},
+              {"segment_start", Num(m.segment_start)},
+              {"disturbance_onset", Num(m.disturbance_onset)}};
 }
 
 Json MetricsToJson(const std::array<AxisMetrics, 6>& m) {
@@ -1074,9 +1076,9 @@ Result<ControlRequest> DecodeControl(std::string_view body, const DecodeLimits& 
   return Guard<ControlRequest>([&]() -> Result<ControlRequest> {
     using A = ControlRequest::Action;
     if (!j.is_object()) return BadType("the body", "a JSON object");
-    if (auto e = CheckKeys(
-            j, "",
-            {"action", "steps", "time_scale", "scenario", "controllers", "seed", "if_unused", "to"}))
+    if (auto e = CheckKeys(j, "",
+                           {"action", "steps", "time_scale", "scenario", "controllers", "seed",
+                            "if_unused", "to"}))
       return *e;
     ControlRequest c;
     std::optional<std::string> action;

@@ -204,6 +204,17 @@ Json Schemas() {
   metric["onset_recovery_time"]["description"] =
       "relative to the error at the onset: from t_d to the last exit of |e(t) - e(t_d)| from "
       "metrics.recovery_tol";
+  // Not metrics but their time origins (so not summarised by sweeps): settling_time counts from
+  // segment_start; a page restates it from disturbance_onset when it ended after it.
+  metric["segment_start"] = {
+      {"type", "number"},
+      {"nullable", true},
+      {"description", "session time (s) of the step segment's start (the last reference change)"}};
+  metric["disturbance_onset"] = {
+      {"type", "number"},
+      {"nullable", true},
+      {"description",
+       "session time (s) of the last deterministic disturbance onset t_d; null: none"}};
   Json axis_metrics = Json::object();
   for (auto a : kAxisNames)
     axis_metrics[std::string(a)] = {{"type", "object"}, {"properties", metric}};

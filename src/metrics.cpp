@@ -31,13 +31,15 @@ void AxisMetricsAccumulator::OnDisturbance(double t) {
 }
 
 AxisMetrics AxisMetricsAccumulator::Result() const {
-  AxisMetrics m{kNaN, kNaN, kNaN, kNaN, iae_, ise_, itae_, kNaN,
-                kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};
+  AxisMetrics m{kNaN, kNaN, kNaN, kNaN, iae_, ise_, itae_, kNaN, kNaN,
+                kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN,  kNaN};
   if (std::isfinite(u_last_)) {
     m.effort = effort_;
     m.tv = tv_;
   }
   m.steady_state_error = e_last_;
+  m.segment_start = t0_;
+  m.disturbance_onset = t_dist_;
   if (std::fabs(target_ - y0_) > 1e-9 && !std::isnan(t_last_)) {
     if (!std::isnan(t10_) && !std::isnan(t90_)) m.rise_time = t90_ - t10_;
     // max(0, overshoot of every sample): the maximum is that of the extreme sample.

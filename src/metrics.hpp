@@ -17,6 +17,10 @@ struct AxisMetrics {
                                            // that disturbance (batch runs only; else NaN)
   double peak_error, error_recovery_time;  // raw: |ref - y| itself, residual settling included
   double onset_peak_deviation, onset_recovery_time;  // relative to the error at the onset
+  // When the step segment started and the last disturbance onset (NaN: none), session time (s):
+  // settling_time counts from segment_start, so a client can restate it from the onset.
+  double segment_start{std::numeric_limits<double>::quiet_NaN()};
+  double disturbance_onset{std::numeric_limits<double>::quiet_NaN()};
 };
 
 /// Step-response and error metrics of one axis since the last reference change.

@@ -480,6 +480,25 @@ await check('10 docs: the api.md error example is what the server says; gain_swe
 });
 
 // --- 5. offline and restart (kills the server: keep it last) --------------------------------------
+await check('6b metrics: after a disturbance "settle s" is counted from its onset, marked, not the absolute time', async () => {
+  const s = await session('ux-settle', { scenario: 'setpoint-step', time_scale: 4 });
+  const { page, q, close } = await openPage(s);
+  try {
+    await until('t > 14 s (settled)', () => q(() => window.quadlab.lastFrame?.t > 14), 20000);
+    const onset = (await api(port, 'GET', `/api/sessions/${s}`)).t;
+    await api(port, 'POST', `/api/sessions/${s}/disturbances`, { kind: 'gust', channel: 'x', magnitude: 2, duration: 1 });
+    await until('t > onset + 6 s', () => q((t) => window.quadlab.lastFrame?.t > t, onset + 6), 15000);
+    const cellText = () => q(() => {
+      const row = [...document.querySelectorAll('#metrics tbody tr')].find((tr) => tr.querySelector('th')?.textContent === 'settle s');
+      return row ? row.cells[1].textContent : '';
+    });
+    const txt = await until('a relative x settling time', async () => { const t = await cellText(); return /^↯\d/.test(t) ? t : null; }, 5000)
+      .catch(async () => { throw new Error(`x settle cell reads "${await cellText()}" at t ≈ ${onset + 6} (onset ${onset.toFixed(1)} s)`); });
+    const v = Number(txt.slice(1));
+    assert(v > 0 && v < 6, `settle ${v} s after the onset`);
+  } finally { await close(); }
+});
+
 await check('5 offline and restart: the header says offline, a gain edit says the write failed, a restart is reported, no back-fill error', async () => {
   // The default session with two vehicles, so the restarted server's (one vehicle) differs.
   await api(port, 'POST', '/api/sessions/default/control', { action: 'load', scenario: 'paper-4.1', controllers: ['pid-adrc', 'smc'] });

@@ -182,5 +182,35 @@ TEST(MetricsTest, DisturbancePeakAndRecovery) {
                              .peak_error));
 }
 
+TEST(MetricsTest, SecondOnsetRestartsPeakAndRecovery) {
+  // Two disturbances: a large one at 1 s (e = 0.5 decaying), a small one at 3 s (e = 0.05
+  // decaying). The figures after the last onset are the second one's only, and the time
+  // origins say where the segment and the last onset are.
+  const double tau = 0.1, tol = 0.0175;
+  AxisMetricsAccumulator acc;
+  acc.Start(0.5, 0, 0, 0.02, tol);
+  for (int k = 501; k <= 5000; ++k) {
+    const double t = k * kH;
+    if (k == 1000) acc.OnDisturbance(1.0);
+    if (k == 3000) acc.OnDisturbance(3.0);
+    double e = 0;
+    if (t > 1.0 && t <= 3.0) e = 0.5 * std::exp(-(t - 1.0) / tau);
+    if (t > 3.0) e = 0.05 * std::exp(-(t - 3.0) / tau);
+    acc.Add(t, -e, e, NAN, kH);
+  }
+  const AxisMetrics m = acc.Result();
+  EXPECT_NEAR(m.peak_error, 0.05, 0.05 * kH / tau);  // not the first onset's 0.5
+  EXPECT_NEAR(m.onset_peak_deviation, 0.05, 0.05 * kH / tau);
+  EXPECT_NEAR(m.error_recovery_time, tau * std::log(0.05 / tol), kH);
+  EXPECT_EQ(m.segment_start, 0.5);
+  EXPECT_EQ(m.disturbance_onset, 3.0);
+  // Before any onset the onset is NaN.
+  AxisMetricsAccumulator quiet;
+  quiet.Start(2.0, 0, 1, 0.02, tol);
+  quiet.Add(2.001, 0.1, 0.9, NAN, kH);
+  EXPECT_TRUE(std::isnan(quiet.Result().disturbance_onset));
+  EXPECT_EQ(quiet.Result().segment_start, 2.0);
+}
+
 }  // namespace
 }  // namespace quadlab

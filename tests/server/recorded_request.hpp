@@ -118,7 +118,13 @@ inline const std::vector<MetricField>& MetricFields() {
       {"effort", &AxisMetrics::effort},
       {"tv", &AxisMetrics::tv},
       {"peak_deviation", &AxisMetrics::peak_deviation},
-      {"recovery_time", &AxisMetrics::recovery_time}};
+      {"recovery_time", &AxisMetrics::recovery_time},
+      {"peak_error", &AxisMetrics::peak_error},
+      {"error_recovery_time", &AxisMetrics::error_recovery_time},
+      {"onset_peak_deviation", &AxisMetrics::onset_peak_deviation},
+      {"onset_recovery_time", &AxisMetrics::onset_recovery_time},
+      {"segment_start", &AxisMetrics::segment_start},
+      {"disturbance_onset", &AxisMetrics::disturbance_onset}};
   return f;
 }
 inline constexpr const char* kAxes[6] = {"x", "y", "z", "roll", "pitch", "yaw"};

@@ -12,6 +12,7 @@
 #include <map>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 #include "gainset_store.hpp"
 #include "http_server.hpp"
@@ -128,6 +129,22 @@ TEST(StoreStressTest, EightSaveWhileEightApplyAndEightList) {
 struct Proc {
   pid_t pid{-1};
   int port{0};
+  Proc() = default;
+  Proc(const Proc&) = delete;
+  Proc& operator=(const Proc&) = delete;
+  Proc(Proc&& o) noexcept : pid(std::exchange(o.pid, -1)), port(o.port) {}
+  /// Waits for the child (after a kill); returns its wait status.
+  int Reap() {
+    int status = 0;
+    if (pid > 0) waitpid(std::exchange(pid, -1), &status, 0);
+    return status;
+  }
+  ~Proc() {  // a failed ASSERT must not leave a server running
+    if (pid > 0) {
+      ::kill(pid, SIGKILL);
+      Reap();
+    }
+  }
 };
 
 /// Starts `quadlab serve --port 0 --data dir` and reads its port from the first line.
@@ -179,8 +196,7 @@ TEST(StoreCrashTest, EveryAcknowledgedSetSurvivesKillNine) {
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(testnet::kSanitized ? 3000 : 1500));
   ::kill(p.pid, SIGKILL);  // mid-write, most likely
-  int status = 0;
-  waitpid(p.pid, &status, 0);
+  p.Reap();
   stop = true;
   for (auto& t : clients) t.join();
   ASSERT_GT(acked.size(), 20u);
@@ -203,7 +219,7 @@ TEST(StoreCrashTest, EveryAcknowledgedSetSurvivesKillNine) {
   }
   EXPECT_EQ(same, acked.size());
   ::kill(q.pid, SIGTERM);
-  waitpid(q.pid, &status, 0);
+  const int status = q.Reap();
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
   std::printf("[ crash    ] %zu acknowledged sets, all back after kill -9\n", acked.size());
 }

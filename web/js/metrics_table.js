@@ -9,7 +9,7 @@ const SYM = { x: 'x', y: 'y', z: 'z', roll: 'φ', pitch: 'θ', yaw: 'ψ' };
 // [key, row label, title, scales with the angle]
 export const ROWS = [
   ['rise_time', 'rise s', 'rise time 10–90 % (s)', false],
-  ['settling_time', 'settle s', 'settling time, 2 % band (s)', false],
+  ['settling_time', 'settle s', 'settling time, 2 % band (s): from the set-point step, or, marked ↯, from the last disturbance onset when the axis left the band after it', false],
   ['overshoot', 'OS %', 'overshoot (%)', false],
   ['steady_state_error', 'e∞', 'steady-state error (m, or ° for angles)', true],
   ['iae', 'IAE', 'integral of |e| (m·s, or °·s for angles)', true],
@@ -60,11 +60,21 @@ export class MetricsTable {
     vehicles.forEach((v, i) => {
       ROWS.forEach(([key, , , ang], r) => {
         AXES.forEach((a, c) => {
-          let val = v.metrics?.[a]?.[key];
+          const m = v.metrics?.[a];
+          let val = m?.[key];
           if (ang && ANGLE_AXES.has(a) && Number.isFinite(val)) val *= RAD2DEG;
+          // A settling that ended after a disturbance is counted from its onset, not from the
+          // step (else a hover disturbed at 240 s reads "settle 243 s").
+          let rel = false;
+          if (key === 'settling_time' && Number.isFinite(val) && Number.isFinite(m?.disturbance_onset)
+              && Number.isFinite(m?.segment_start) && m.segment_start + val > m.disturbance_onset) {
+            val = m.segment_start + val - m.disturbance_onset;
+            rel = true;
+          }
           const td = this.cells[i][r][c];
-          const txt = cell(val);
+          const txt = (rel ? '↯' : '') + cell(val);
           if (td.textContent !== txt) {
+            td.title = rel ? `${cell(val)} s after the disturbance at t = ${cell(m.disturbance_onset)} s` : '';
             td.textContent = txt;
             td.classList.toggle('na', txt === '–');
           }
