@@ -228,7 +228,10 @@ await check('4 layout: no horizontal scroll from 1920 to 800 px, the Flight pane
 
 // --- 3. autoscale --------------------------------------------------------------------------------
 /** Every plot's y scales cover the finite data in view; twin-axis zeros line up. */
-const scaleReport = (q) => q(() => window.quadlab.plots.plots.map((p) => {
+// Measured on what the next animation frame paints: render() first, since the columns are views
+// of the series buffers (a back-fill rewrites them at once, the scales follow at the next frame,
+// which a loaded machine can delay by more than the 300 ms waited below).
+const scaleReport = (q) => q(() => { window.quadlab.plots.render(); return window.quadlab.plots.plots.map((p) => {
   const u = p.u;
   const [x0, x1] = [u.scales.x.min, u.scales.x.max];
   const t = u.data[0];
@@ -250,7 +253,7 @@ const scaleReport = (q) => q(() => window.quadlab.plots.plots.map((p) => {
     if (a.min <= 0 && a.max >= 0 && b.min <= 0 && b.max >= 0) out.zeros = Math.abs(u.valToPos(0, keys[0]) - u.valToPos(0, keys[1]));
   }
   return out;
-}));
+}); });
 function assertScales(rep, when) {
   const bad = rep.filter((r) => r.bad.length).map((r) => `${r.id} ${r.bad.join(', ')}`);
   assert(bad.length === 0, `${when}: clipped: ${bad.join(' | ')}`);
@@ -480,22 +483,29 @@ await check('10 docs: the api.md error example is what the server says; gain_swe
 });
 
 // --- 5. offline and restart (kills the server: keep it last) --------------------------------------
-await check('6b metrics: after a disturbance "settle s" is counted from its onset, marked, not the absolute time', async () => {
+await check('6b metrics: after a disturbance "settle s" is counted from its onset, marked ↯, not from the step', async () => {
   const s = await session('ux-settle', { scenario: 'setpoint-step', time_scale: 4 });
-  const { page, q, close } = await openPage(s);
+  const { q, close } = await openPage(s);
   try {
     await until('t > 14 s (settled)', () => q(() => window.quadlab.lastFrame?.t > 14), 20000);
-    const onset = (await api(port, 'GET', `/api/sessions/${s}`)).t;
     await api(port, 'POST', `/api/sessions/${s}/disturbances`, { kind: 'gust', channel: 'x', magnitude: 2, duration: 1 });
-    await until('t > onset + 6 s', () => q((t) => window.quadlab.lastFrame?.t > t, onset + 6), 15000);
-    const cellText = () => q(() => {
+    // The cell and the frame's metrics read together: the cell must be the settling time restated
+    // from the onset, segment_start + settling_time - disturbance_onset, and marked.
+    const read = () => q(() => {
+      const f = window.quadlab.lastFrame, m = f?.vehicles?.[0]?.metrics?.x;
       const row = [...document.querySelectorAll('#metrics tbody tr')].find((tr) => tr.querySelector('th')?.textContent === 'settle s');
-      return row ? row.cells[1].textContent : '';
+      return { text: row ? row.cells[1].textContent : '', m, t: f?.t };
     });
-    const txt = await until('a relative x settling time', async () => { const t = await cellText(); return /^↯\d/.test(t) ? t : null; }, 5000)
-      .catch(async () => { throw new Error(`x settle cell reads "${await cellText()}" at t ≈ ${onset + 6} (onset ${onset.toFixed(1)} s)`); });
-    const v = Number(txt.slice(1));
-    assert(v > 0 && v < 6, `settle ${v} s after the onset`);
+    const r = await until('a ↯ x settling time', async () => {
+      const v = await read();
+      return /^↯\d/.test(v.text) && Number.isFinite(v.m?.disturbance_onset) ? v : null;
+    }, 15000).catch(async () => { const v = await read(); throw new Error(`x settle cell reads "${v.text}" at t = ${v.t}, metrics ${JSON.stringify(v.m)}`); });
+    const { m } = r;
+    const want = m.segment_start + m.settling_time - m.disturbance_onset;
+    const shown = Number(r.text.slice(1));
+    assert(m.disturbance_onset > m.segment_start + 10, `onset ${m.disturbance_onset} well after the step at ${m.segment_start}`);
+    assert(Math.abs(shown - want) <= 0.05 * Math.max(1, want), `shown ${shown} s, want ${want.toFixed(3)} s from the onset`);
+    assert(shown < m.settling_time - 10, `shown ${shown} s, not the ${m.settling_time} s from the step`);
   } finally { await close(); }
 });
 
