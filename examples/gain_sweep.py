@@ -13,6 +13,8 @@ the server.
     python3 examples/gain_sweep.py --url http://127.0.0.1:9000 ...   # another server
 
 --url is the server's base URL (default http://127.0.0.1:8080, what `quadlab serve` uses).
+A server that needs a token (docs/security.md) gets it from QUADLAB_TOKEN, sent as
+`Authorization: Bearer`: QUADLAB_TOKEN=$(cat ~/.local/share/quadlab/token) python3 ...
 
 Roll and pitch have no set-point step of their own: their references come from the position
 loop and start at 0, so settling time, overshoot and rise time are "-" (not applicable) for them
@@ -23,16 +25,20 @@ in hover scenarios. What a sweep of an attitude gain changes shows in IAE and, i
 import argparse
 import json
 import math
+import os
 import sys
 import urllib.error
 import urllib.request
 
 
 def simulate(base, body):
+    headers = {"Content-Type": "application/json", "X-QuadLab-Source": "gain_sweep"}
+    if os.environ.get("QUADLAB_TOKEN"):
+        headers["Authorization"] = "Bearer " + os.environ["QUADLAB_TOKEN"]
     req = urllib.request.Request(
         base + "/api/simulate",
         data=json.dumps(body).encode(),
-        headers={"Content-Type": "application/json"},
+        headers=headers,
         method="POST",
     )
     try:

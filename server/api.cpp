@@ -44,6 +44,10 @@ std::string SourceOf(const ApiRequest& r, const std::string& fallback) {
   return s;
 }
 
+std::string ActorRole(const ApiRequest& r) {
+  return r.token_required ? std::string(RoleName(r.role)) : std::string("local");
+}
+
 ApiResponse JsonResponse(int status, const Json& j) {
   ApiResponse r;
   r.status = status;
@@ -136,6 +140,7 @@ Api::Api(SessionManager& sessions, ApiOptions opt)
     : sessions_(sessions), opt_(WithInstance(std::move(opt))) {
   BuildRoutes();
   BuildGainSetRoutes();
+  for (Route& r : routes_) r.role = RequiredRole(r.operation_id);
   openapi_ = BuildOpenApi(routes_, opt_.version).dump(2);
 }
 
@@ -168,7 +173,9 @@ void Api::BuildRoutes() {
     r.method = "GET", r.path = "/api/health", r.pattern = "/api/health";
     r.operation_id = "health", r.summary = "Liveness and version";
     r.response_schema = "Health";
-    r.handler = [this, lim](const ApiRequest&) {
+    r.handler = [this, lim](const ApiRequest& q) {
+      // Open to everyone, but without a valid token it says only that the server is up.
+      if (q.role == Role::kNone) return JsonResponse(200, Json{{"status", "ok"}});
       return JsonResponse(
           200,
           Json{{"status", "ok"},
@@ -178,6 +185,19 @@ void Api::BuildRoutes() {
                {"streams", open_streams.load()},
                {"limits",
                 {{"time_scale", {{"min", lim.min_time_scale}, {"max", lim.max_time_scale}}}}}});
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/whoami", r.pattern = "/api/whoami";
+    r.operation_id = "whoami";
+    r.summary = "The caller's role (operator or viewer) and whether this server needs a token";
+    r.response_schema = "WhoAmI";
+    r.handler = [](const ApiRequest& q) {
+      return JsonResponse(200, Json{{"role", RoleName(q.role)},
+                                    {"token_required", q.token_required},
+                                    {"can_write", q.role == Role::kOperator}});
     };
     add(std::move(r));
   }
@@ -306,7 +326,7 @@ void Api::BuildRoutes() {
       if (!s) return ErrorResponse(s.error());
       auto patch = DecodeParamPatch(q.body, lim);
       if (!patch) return ErrorResponse(patch.error());
-      auto out = s.value()->PatchParams(patch.value(), SourceOf(q, "api"));
+      auto out = s.value()->PatchParams(patch.value(), SourceOf(q, "api"), ActorRole(q));
       if (!out) return ErrorResponse(out.error());
       return JsonResponse(200, out.value());
     };
@@ -401,7 +421,7 @@ void Api::BuildRoutes() {
       if (!s) return ErrorResponse(s.error());
       auto c = DecodeControl(q.body, lim);
       if (!c) return ErrorResponse(c.error());
-      auto out = s.value()->Control(c.value());
+      auto out = s.value()->Control(c.value(), ActorRole(q));
       if (!out) return ErrorResponse(out.error());
       return JsonResponse(200, out.value());
     };

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "auth.hpp"
 #include "codec.hpp"
 #include "gainset_store.hpp"
 #include "session.hpp"
@@ -22,12 +23,17 @@ struct ApiRequest {
   std::vector<std::string> captures;         // the route pattern's groups, in order
   std::map<std::string, std::string> query;  // first value of each query parameter
   std::string body;
-  std::string source;  // the X-QuadLab-Source header ("" if none): who made a change
+  std::string source;          // the X-QuadLab-Source header ("" if none): who made a change
+  Role role{Role::kOperator};  // who is asking (the HTTP layer's token check)
+  bool token_required{false};  // the server requires a token (issue 20)
 };
 
 /// The source of a change for the history: the request's X-QuadLab-Source if it is 1-32
 /// characters of [A-Za-z0-9_.:-], else `fallback`.
 std::string SourceOf(const ApiRequest& r, const std::string& fallback);
+/// The role a change is recorded with: the token's (operator), or "local" when the server
+/// needs no token (loopback without --token).
+std::string ActorRole(const ApiRequest& r);
 
 struct ApiResponse {
   int status{200};
@@ -51,6 +57,7 @@ struct Route {
   int success{200};
   std::string content_type{"application/json"};  // of the success response
   bool streaming{false};                         // SSE: served by the HTTP layer, handler unused
+  Role role{Role::kOperator};  // the role it needs: RequiredRole(operation_id) (auth.hpp)
   std::function<ApiResponse(const ApiRequest&)> handler;
 };
 

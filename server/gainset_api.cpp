@@ -477,7 +477,7 @@ void Api::BuildGainSetRoutes() {
       const ResolvedGains g = ResolveStoredGains(rec->values);
       ParamPatchRequest patch;
       patch.values = g.values;
-      auto out = s.value()->PatchParams(patch, "gainset:" + name);
+      auto out = s.value()->PatchParams(patch, "gainset:" + name, ActorRole(q));
       if (!out) return ErrorResponse(out.error());
       Json res = out.value();
       res["gainset"] = name;

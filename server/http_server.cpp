@@ -19,8 +19,9 @@
 #include <regex>
 #include <thread>
 
-#include "http_front.hpp"
+#include "auth.hpp"
 #include "gainset.hpp"  // params.hpp is already in through http_server.hpp
+#include "http_front.hpp"
 
 namespace quadlab {
 
@@ -46,6 +47,8 @@ std::string_view DefaultCode(int status) {
   switch (status) {
     case 400:
       return "bad_request";
+    case 401:
+      return "unauthorized";
     case 403:
       return "forbidden_origin";
     case 404:
@@ -118,7 +121,29 @@ struct HttpServer::Impl {
   std::atomic<bool> stopped{false};
   int port{-1};
   int listen_fd{-1};  // the listening socket (set by the socket-options hook)
-  std::vector<std::pair<std::string, std::regex>> route_patterns;  // method, regex
+  struct RoutePattern {
+    std::string method;
+    std::regex re;
+    Role role;
+  };
+  std::vector<RoutePattern> route_patterns;
+  // Access control (issue 20).
+  FailureLimiter limiter;
+  std::atomic<std::size_t> viewer_streams{0};
+  bool token_required() const { return !opt.token.empty(); }
+  /// The token a request presents: Authorization: Bearer, else the per-port cookie ("" none).
+  std::string Presented(const httplib::Request& req) const;
+  /// The role of a presented token (kNone if it is neither token); both are always compared.
+  Role RoleOfToken(const std::string& presented) const;
+  /// The caller's role as the handlers see it: operator when no token is needed.
+  Role RoleOf(const httplib::Request& req) const {
+    return token_required() ? RoleOfToken(Presented(req)) : Role::kOperator;
+  }
+  /// The role the route of (method, path) needs: kNone outside /api, kViewer for an /api
+  /// path that no route serves (it then answers 404/405 to a valid token only).
+  Role RequiredRoleOf(const std::string& method, const std::string& path) const;
+  /// The token checks of the pre-routing handler: true if it answered.
+  bool CheckAccess(httplib::Request& req, httplib::Response& res);
   std::shared_ptr<GainSetStore> store;
   // Autosave (issue 15): a thread that saves each session's values when they changed.
   std::thread autosaver;
@@ -135,9 +160,11 @@ struct HttpServer::Impl {
       : opt(std::move(o)),
         sessions(WithLimits(opt), opt.max_sessions),
         api(sessions, ApiOptions{opt.max_concurrent_batches, QUADLAB_VERSION, opt.max_streams, {}}),
-        svr(FrontLimitsOf(opt), [](int status, const std::string& code, const std::string& msg) {
-          return EncodeError(MakeError(status, code, msg));
-        }) {}
+        svr(FrontLimitsOf(opt),
+            [](int status, const std::string& code, const std::string& msg) {
+              return EncodeError(MakeError(status, code, msg));
+            }),
+        limiter(opt.auth_fail_limit, std::chrono::milliseconds(opt.auth_fail_window_ms)) {}
 
   static FrontLimits FrontLimitsOf(const ServerOptions& o) {
     FrontLimits l;
@@ -214,6 +241,102 @@ bool HttpServer::OriginAllowed(const std::string& origin, const ServerOptions& o
   return HostAllowed(host, opt, port);
 }
 
+std::string HttpServer::Impl::Presented(const httplib::Request& req) const {
+  const std::string auth = req.get_header_value("Authorization");
+  if (!auth.empty()) {
+    // "Bearer" is case-insensitive (RFC 9110 11.1); anything else is presented as a whole
+    // (and fails the compare).
+    if (auth.size() > 7 && Lower(auth.substr(0, 7)) == "bearer ") {
+      const auto b = auth.find_first_not_of(' ', 7);
+      return b == std::string::npos ? auth : auth.substr(b);
+    }
+    return auth;
+  }
+  return CookieValue(req.get_header_value("Cookie"), TokenCookieName(port));
+}
+
+Role HttpServer::Impl::RoleOfToken(const std::string& presented) const {
+  if (presented.empty()) return Role::kNone;
+  const bool op = TokenEquals(presented, opt.token);
+  const bool viewer = !opt.viewer_token.empty() && TokenEquals(presented, opt.viewer_token);
+  return op ? Role::kOperator : viewer ? Role::kViewer : Role::kNone;
+}
+
+Role HttpServer::Impl::RequiredRoleOf(const std::string& method, const std::string& path) const {
+  if (path != "/api" && path.rfind("/api/", 0) != 0) return Role::kNone;  // static files
+  const std::string m = method == "HEAD" ? "GET" : method;
+  for (const auto& r : route_patterns)
+    if (r.method == m && std::regex_match(path, r.re)) return r.role;
+  return Role::kViewer;
+}
+
+bool HttpServer::Impl::CheckAccess(httplib::Request& req, httplib::Response& res) {
+  if (!token_required()) return false;
+  const bool is_page = req.path == "/" && (req.method == "GET" || req.method == "HEAD");
+  const bool link = is_page && req.has_param("token");
+  const std::string presented = link ? req.get_param_value("token") : Presented(req);
+  const Role need = RequiredRoleOf(req.method, req.path);
+  // Static files never look at a token (the page shell holds nothing secret; a browser sends
+  // its cookie with each of them).
+  if (need == Role::kNone && !link && req.path != "/api/health") return false;
+  if (presented.empty() && !link) {
+    if (need == Role::kNone) return false;
+    SendError(res, MakeError(401, "unauthorized",
+                             "this server needs a token: open the link that `quadlab serve` "
+                             "printed at start-up (/?token=...), or send Authorization: Bearer "
+                             "TOKEN"));
+    res.set_header("WWW-Authenticate", "Bearer realm=\"quadlab\"");
+    return true;
+  }
+  // A token is presented (to any route, the open ones too: /api/health would otherwise answer
+  // guesses): a client address with too many wrong ones waits, whatever it presents now.
+  if (const int wait = limiter.RetryAfter(req.remote_addr)) {
+    SendError(res, MakeError(429, "too_many_requests",
+                             "too many wrong tokens from " + req.remote_addr + "; retry in " +
+                                 std::to_string(wait) + " s"));
+    res.set_header("Retry-After", std::to_string(wait));
+    return true;
+  }
+  const Role role = RoleOfToken(presented);
+  if (role == Role::kNone) limiter.Fail(req.remote_addr, presented);
+  if (link) {
+    // The browser's way in (Jupyter-style): the token becomes a cookie of this port, and the
+    // address bar (history, screenshots, a shoulder) no longer shows it. Other query
+    // parameters (?session=) are kept. A wrong token sets nothing: the page then asks.
+    std::string query;
+    for (const auto& [k, v] : req.params)
+      if (k != "token")
+        query += (query.empty() ? "?" : "&") + k + "=" + httplib::detail::encode_query_param(v);
+    res.status = 303;
+    res.set_header("Location", "/" + query);
+    res.set_header("Cache-Control", "no-store");
+    res.set_header("Referrer-Policy", "no-referrer");
+    if (role != Role::kNone)
+      res.set_header("Set-Cookie", TokenCookieName(port) + "=" + presented +
+                                       "; Path=/; HttpOnly; SameSite=Strict; Max-Age=2592000" +
+                                       (opt.cookie_secure ? "; Secure" : ""));
+    res.set_content("", "text/plain");
+    return true;
+  }
+  if (need == Role::kNone) return false;
+  if (role == Role::kNone) {
+    SendError(res, MakeError(401, "unauthorized",
+                             "the token is not valid for this server (replaced with "
+                             "--new-token?); use the link printed at start-up"));
+    res.set_header("WWW-Authenticate", "Bearer realm=\"quadlab\", error=\"invalid_token\"");
+    return true;
+  }
+  if (role < need) {
+    SendError(res, MakeError(403, "forbidden_role",
+                             "the " + std::string(RoleName(role)) + " token may not " + req.method +
+                                 " " + req.path +
+                                 ": watching and reading only; the operator token changes "
+                                 "things"));
+    return true;
+  }
+  return false;
+}
+
 void HttpServer::Impl::ServeEvents(const httplib::Request& req, httplib::Response& res) {
   auto session = sessions.Find(req.matches[1].str());
   if (!session) {
@@ -230,6 +353,22 @@ void HttpServer::Impl::ServeEvents(const httplib::Request& req, httplib::Respons
                              "at most " + std::to_string(opt.max_streams) +
                                  " open event streams; close one (one EventSource per page)"));
     return;
+  }
+  // Viewers cannot take the slots kept for operators (issue 20).
+  const bool viewer = RoleOf(req) == Role::kViewer;
+  if (viewer) {
+    const std::size_t kept = opt.operator_streams
+                                 ? std::min(opt.operator_streams, opt.max_streams - 1)
+                                 : opt.max_streams / 4;
+    if (++viewer_streams > opt.max_streams - kept) {
+      --viewer_streams;
+      --api.open_streams;
+      SendError(res, MakeError(503, "limit_reached",
+                               "every event stream open to viewers is in use (" +
+                                   std::to_string(opt.max_streams - kept) +
+                                   "; the others are kept for operators)"));
+      return;
+    }
   }
   ++session->streams;
   struct StreamState {
@@ -271,9 +410,10 @@ void HttpServer::Impl::ServeEvents(const httplib::Request& req, httplib::Respons
           if (!sink.write(m->data(), m->size())) return false;  // client gone
         return true;
       },
-      [this, session](bool) {
+      [this, session, viewer](bool) {
         --api.open_streams;
         --session->streams;
+        if (viewer) --viewer_streams;
       });
 }
 
@@ -351,6 +491,8 @@ void HttpServer::Impl::Setup() {
       res.set_header("Connection", "close");
       return HR::Handled;
     }
+    // Access control (issue 20): token (401, 429 after too many wrong ones), then role (403).
+    if (CheckAccess(mreq, res)) return HR::Handled;
     // httplib decodes %00 into the path and its file handler then opens the path's c_str():
     // GET /index.html%00.txt served index.html (tests/server/bad_input_test.cpp). Not a way
     // out of the web root (the part before the NUL is validated), but no name has a NUL.
@@ -418,7 +560,7 @@ void HttpServer::Impl::Setup() {
         if (!res.body.empty()) return HR::Unhandled;  // our handlers' JSON errors
         if (res.status == 404) {
           std::vector<std::string> allow;
-          for (const auto& [method, re] : route_patterns)
+          for (const auto& [method, re, role] : route_patterns)
             if (std::regex_match(req.path, re) && method != req.method) allow.push_back(method);
           if (!allow.empty() && req.method != "HEAD") {
             std::string list;
@@ -439,13 +581,16 @@ void HttpServer::Impl::Setup() {
       }));
 
   if (opt.access_log) {
+    // The path only, never the query (GET /?token=...) nor any header: the log never shows a
+    // token. The client address tells whose attempts were refused (401, 429).
     svr.set_logger([](const httplib::Request& req, const httplib::Response& res) {
-      std::fprintf(stderr, "%s %s -> %d\n", req.method.c_str(), req.path.c_str(), res.status);
+      std::fprintf(stderr, "%s %s %s -> %d\n", req.remote_addr.c_str(), req.method.c_str(),
+                   req.path.c_str(), res.status);
     });
   }
 
   for (const Route& r : api.routes()) {
-    route_patterns.emplace_back(r.method, std::regex(r.pattern));
+    route_patterns.push_back({r.method, std::regex(r.pattern), r.role});
     if (r.streaming) {
       svr.Get(r.pattern, [this](const httplib::Request& req, httplib::Response& res) {
         ServeEvents(req, res);
@@ -453,7 +598,7 @@ void HttpServer::Impl::Setup() {
       continue;
     }
     auto handler = r.handler;
-    auto fn = [handler](const httplib::Request& req, httplib::Response& res) {
+    auto fn = [this, handler](const httplib::Request& req, httplib::Response& res) {
       ApiRequest q;
       q.method = req.method;
       q.path = req.path;
@@ -461,6 +606,8 @@ void HttpServer::Impl::Setup() {
       for (const auto& [k, v] : req.params) q.query.emplace(k, v);
       q.body = req.body;
       q.source = req.get_header_value("X-QuadLab-Source");
+      q.role = RoleOf(req);
+      q.token_required = token_required();
       ApiResponse a = handler(q);
       res.status = a.status;
       for (const auto& [k, v] : a.headers) res.set_header(k, v);
@@ -491,6 +638,18 @@ bool HttpServer::Start(std::string* error) {
   };
   Impl& d = *impl_;
   if (d.opt.max_streams < 1) return fail("--max-streams must be at least 1");
+  if (d.opt.token.empty() && !IsLoopbackBind(d.opt.bind))
+    return fail("binding " + d.opt.bind + " (not loopback) needs a token (docs/security.md)");
+  if (!d.opt.token.empty()) {
+    if (const std::string why = TokenProblem(d.opt.token); !why.empty()) return fail(why);
+  }
+  if (!d.opt.viewer_token.empty()) {
+    if (d.opt.token.empty()) return fail("a viewer token needs an operator token too");
+    if (const std::string why = TokenProblem(d.opt.viewer_token); !why.empty())
+      return fail("viewer token: " + why);
+    if (TokenEquals(d.opt.viewer_token, d.opt.token))
+      return fail("the viewer token must differ from the operator token");
+  }
   if (d.opt.threads && d.opt.threads <= d.opt.max_streams)
     return fail("--threads must exceed --max-streams (each open stream holds a worker)");
   if (!d.opt.web_root.empty()) {

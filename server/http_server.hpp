@@ -39,6 +39,15 @@ struct ServerOptions {
   /// How often each session's changed controller values are autosaved as
   /// "autosave:<session>" (issue 15: at most 2 s after the last change).
   int autosave_ms{500};
+  /// Access control (issue 20, docs/security.md). The operator token: empty means no token is
+  /// needed, which Start() accepts only on a loopback bind address. `quadlab serve` fills it
+  /// (--token, --token-file, QUADLAB_TOKEN, or the one kept in the data folder).
+  std::string token;
+  std::string viewer_token;         // read-only role; empty: none
+  std::size_t operator_streams{0};  // stream slots a viewer cannot take; 0: max_streams / 4
+  std::size_t auth_fail_limit{10};  // different wrong tokens per client address per window
+  int auth_fail_window_ms{60000};   // then 429 with Retry-After
+  bool cookie_secure{false};        // the token cookie's Secure flag (behind a TLS proxy)
   SessionOptions session{};
 };
 

@@ -78,7 +78,15 @@ Json Schemas() {
                             {{"field", {{"type", "string"}}},
                              {"code", {{"type", "string"}}},
                              {"message", {{"type", "string"}}}}}}}}}}}}}}}};
+  sc["WhoAmI"] = {{"type", "object"},
+                  {"properties",
+                   {{"role", StringEnum({"operator", "viewer"}, "the role of the caller's token")},
+                    {"token_required", {{"type", "boolean"}}},
+                    {"can_write", {{"type", "boolean"}}}}}};
   sc["Health"] = {{"type", "object"},
+                  {"description",
+                   "Without a valid token (when the server needs one): only {\"status\": \"ok\"}"},
+                  {"required", {"status"}},
                   {"properties",
                    {{"status", {{"type", "string"}}},
                     {"version", {{"type", "string"}}},
@@ -623,6 +631,10 @@ Json Schemas() {
                  "X-QuadLab-Source of the request (page, script, ...; default api), or gainset, "
                  "load, revert"}}},
               {"note", {{"type", "string"}}},
+              {"role",
+               StringEnum({"operator", "local", ""},
+                          "who made it: operator (token in force), local (no token needed), "
+                          "\"\" (the server itself)")},
               {"undone", {{"type", "boolean"}, {"description", "undone; redo re-applies it"}}},
               {"changes",
                {{"type", "object"},
@@ -726,20 +738,65 @@ Json BuildOpenApi(const std::vector<Route>& routes, const std::string& version) 
         {"default",
          {{"description", "error"},
           {"content", {{"application/json", {{"schema", Ref("Error")}}}}}}}};
+    // Access control (issue 20, docs/security.md): the role each route needs.
+    const Json error_body = {{"application/json", {{"schema", Ref("Error")}}}};
+    op["x-quadlab-role"] = std::string(RoleName(r.role));
+    if (r.role == Role::kNone) {
+      op["security"] = Json::array(
+          {Json::object(), Json{{"bearer", Json::array()}}, Json{{"cookie", Json::array()}}});
+    } else {
+      op["responses"]["401"] = {
+          {"description",
+           "no token or a wrong one (when the server needs a token: always beyond loopback)"},
+          {"content", error_body}};
+      op["responses"]["429"] = {
+          {"description",
+           "too many wrong tokens from this address; the Retry-After header says when to retry"},
+          {"content", error_body}};
+      if (r.role == Role::kOperator)
+        op["responses"]["403"] = {
+            {"description",
+             "forbidden_role: the viewer token may not do this; or forbidden_origin: a request "
+             "from another web site"},
+            {"content", error_body}};
+    }
+    if (r.operation_id == "dashboard")
+      op["responses"]["303"] = {
+          {"description",
+           "GET /?token=TOKEN: a valid token is set as the HttpOnly SameSite=Strict cookie "
+           "quadlab-token-PORT and the browser is sent to / without it in the address bar"}};
     std::string method = r.method;
     for (auto& c : method) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     paths[r.path][method] = std::move(op);
   }
-  return Json{{"openapi", "3.0.3"},
-              {"info",
-               {{"title", "QuadLab API"},
-                {"version", version},
-                {"description",
-                 "Real-time quadrotor control lab: PID/ADRC (and SMC, PID, LADRC) sessions, "
-                 "Server-Sent Events, batch runs. SI units, radians. See docs/api.md."}}},
-              {"servers", Json::array({Json{{"url", "http://127.0.0.1:8080"}}})},
-              {"paths", std::move(paths)},
-              {"components", {{"schemas", Schemas()}}}};
+  return Json{
+      {"openapi", "3.0.3"},
+      {"info",
+       {{"title", "QuadLab API"},
+        {"version", version},
+        {"description",
+         "Real-time quadrotor control lab: PID/ADRC (and SMC, PID, LADRC) sessions, "
+         "Server-Sent Events, batch runs. SI units, radians. See docs/api.md."}}},
+      {"servers", Json::array({Json{{"url", "http://127.0.0.1:8080"}}})},
+      {"paths", std::move(paths)},
+      // Operator or viewer token; needed beyond loopback, optional on it (--token).
+      {"security", Json::array({Json{{"bearer", Json::array()}}, Json{{"cookie", Json::array()}}})},
+      {"components",
+       {{"schemas", Schemas()},
+        {"securitySchemes",
+         {{"bearer",
+           {{"type", "http"},
+            {"scheme", "bearer"},
+            {"description",
+             "Authorization: Bearer TOKEN (the operator or the viewer token printed at "
+             "start-up)"}}},
+          {"cookie",
+           {{"type", "apiKey"},
+            {"in", "cookie"},
+            {"name", "quadlab-token-PORT"},
+            {"description",
+             "set by GET /?token=TOKEN; PORT is the server's port (browsers share "
+             "cookies between ports)"}}}}}}}};
 }
 
 }  // namespace quadlab

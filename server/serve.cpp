@@ -1,7 +1,10 @@
 // `quadlab serve`: argument parsing, signals, and the server's lifetime.
 #include "serve.hpp"
 
+#include <arpa/inet.h>
+#include <ifaddrs.h>
 #include <malloc.h>
+#include <netinet/in.h>
 #include <pthread.h>
 #include <signal.h>
 
@@ -11,6 +14,7 @@
 #include <optional>
 #include <string>
 
+#include "auth.hpp"
 #include "http_server.hpp"
 
 namespace quadlab {
@@ -34,8 +38,21 @@ void ServeUsage(std::FILE* f) {
       "  --max-body BYTES         request body cap (default 262144)\n"
       "  --data DIR               data folder: DIR/quadlab.db holds the gain sets (default\n"
       "                           $XDG_DATA_HOME/quadlab, else ~/.local/share/quadlab)\n"
-      "  --log                    access log on stderr\n"
-      "Exit status: 0 after SIGINT/SIGTERM; 2 on bad arguments or an unusable data folder.\n");
+      "  --log                    access log on stderr (never shows a token)\n"
+      "Access control (docs/security.md): beyond loopback every /api request needs a token;\n"
+      "on loopback only when one is given. Precedence: --token > --token-file > QUADLAB_TOKEN\n"
+      "> the token kept in DATA/token (made at first use, mode 0600, so links survive a\n"
+      "restart). Tokens: 16-256 characters of A-Z a-z 0-9 - . _ ~ + / =\n"
+      "  --token TOKEN            the operator token (visible to other users in `ps`: prefer\n"
+      "                           --token-file or QUADLAB_TOKEN on a shared machine)\n"
+      "  --token-file FILE        read the operator token from FILE's first line\n"
+      "  --viewer-token TOKEN     the read-only viewer token (also visible in `ps`; else\n"
+      "                           QUADLAB_VIEWER_TOKEN, else kept in DATA/viewer-token)\n"
+      "  --new-token              replace the kept tokens with new ones (old links stop working)\n"
+      "  --cookie-secure          mark the token cookie Secure (behind an https proxy)\n"
+      "The start-up lines print the operator and viewer links (http://HOST:PORT/?token=...).\n"
+      "Exit status: 0 after SIGINT/SIGTERM; 2 on bad arguments, an unusable token or an\n"
+      "unusable data folder.\n");
 }
 
 std::optional<long long> ParseInt(const std::string& s, long long lo, long long hi) {
@@ -78,6 +95,14 @@ ServeArgs ParseServeArgs(const std::vector<std::string>& args) {
       opt.access_log = true;
       continue;
     }
+    if (a == "--new-token") {
+      out.new_token = true;
+      continue;
+    }
+    if (a == "--cookie-secure") {
+      opt.cookie_secure = true;
+      continue;
+    }
     if (i + 1 >= args.size()) {
       out.error = a + " needs a value";
       out.show_usage = true;
@@ -95,6 +120,16 @@ ServeArgs ParseServeArgs(const std::vector<std::string>& args) {
     } else if (a == "--bind") {
       if (v.empty()) return bad();
       opt.bind = v;
+    } else if (a == "--token" || a == "--viewer-token") {
+      // The value is never echoed back (it is a secret).
+      if (const std::string why = TokenProblem(v); !why.empty()) {
+        out.error = a + ": " + why;
+        return out;
+      }
+      (a == "--token" ? out.token : out.viewer_token) = v;
+    } else if (a == "--token-file") {
+      if (v.empty()) return bad();
+      out.token_file = v;
     } else if (a == "--data") {
       if (v.empty()) return bad();
       opt.data_dir = v;
@@ -144,6 +179,70 @@ ServeArgs ParseServeArgs(const std::vector<std::string>& args) {
   return out;
 }
 
+bool ResolveTokens(const ServeArgs& args, const char* env_token, const char* env_viewer,
+                   ServerOptions* opt, std::string* error) {
+  const bool given = !args.token.empty() || !args.token_file.empty() || env_token != nullptr;
+  if (!given && !args.new_token && IsLoopbackBind(opt->bind)) {
+    opt->token.clear();
+    opt->viewer_token.clear();
+    return true;
+  }
+  auto check = [&](const std::string& t, const std::string& what) {
+    if (const std::string why = TokenProblem(t); !why.empty()) {
+      *error = what + ": " + why;
+      return false;
+    }
+    return true;
+  };
+  if (!args.token.empty()) {
+    opt->token = args.token;
+  } else if (!args.token_file.empty()) {
+    opt->token = ReadTokenFile(args.token_file, error);
+    if (opt->token.empty()) return false;
+  } else if (env_token) {
+    if (!check(env_token, "QUADLAB_TOKEN")) return false;
+    opt->token = env_token;
+  } else {
+    opt->token = KeptToken(opt->data_dir, "token", args.new_token, error);
+    if (opt->token.empty()) return false;
+  }
+  if (!args.viewer_token.empty()) {
+    opt->viewer_token = args.viewer_token;
+  } else if (env_viewer) {
+    if (!check(env_viewer, "QUADLAB_VIEWER_TOKEN")) return false;
+    opt->viewer_token = env_viewer;
+  } else {
+    opt->viewer_token = KeptToken(opt->data_dir, "viewer-token", args.new_token, error);
+    if (opt->viewer_token.empty()) return false;
+  }
+  if (TokenEquals(opt->token, opt->viewer_token)) {
+    *error = "the viewer token must differ from the operator token";
+    return false;
+  }
+  return true;
+}
+
+std::string LinkHost(const ServerOptions& opt) {
+  if (!opt.allowed_hosts.empty()) return opt.allowed_hosts.front();
+  const std::string& b = opt.bind;
+  if (b == "localhost" || b == "127.0.0.1") return "127.0.0.1";
+  if (b != "0.0.0.0" && b != "::") return b.find(':') != std::string::npos ? "[" + b + "]" : b;
+  // Every interface: a real address of this machine (IP literals pass the Host check then).
+  std::string found;
+  ifaddrs* list = nullptr;
+  if (::getifaddrs(&list) == 0) {
+    for (ifaddrs* a = list; a && found.empty(); a = a->ifa_next) {
+      if (!a->ifa_addr || a->ifa_addr->sa_family != AF_INET) continue;
+      const auto* in = reinterpret_cast<const sockaddr_in*>(a->ifa_addr);
+      if ((ntohl(in->sin_addr.s_addr) >> 24) == 127) continue;
+      char buf[INET_ADDRSTRLEN];
+      if (::inet_ntop(AF_INET, &in->sin_addr, buf, sizeof buf)) found = buf;
+    }
+    ::freeifaddrs(list);
+  }
+  return found.empty() ? "127.0.0.1" : found;
+}
+
 int ServeMain(const std::vector<std::string>& args) {
   // Memory (issue 12, docs/performance.md): glibc gives each of the 160+ worker threads an
   // arena of its own, and each kept the freed multi-MB answer buffers of the last requests it
@@ -166,6 +265,14 @@ int ServeMain(const std::vector<std::string>& args) {
     std::string why;
     opt.data_dir = ResolveDataDir(opt.data_dir, &why);
     if (opt.data_dir.empty()) {
+      std::fprintf(stderr, "quadlab serve: %s\n", why.c_str());
+      return 2;
+    }
+  }
+  {
+    std::string why;
+    if (!ResolveTokens(parsed, std::getenv("QUADLAB_TOKEN"), std::getenv("QUADLAB_VIEWER_TOKEN"),
+                       &opt, &why)) {
       std::fprintf(stderr, "quadlab serve: %s\n", why.c_str());
       return 2;
     }
@@ -194,6 +301,17 @@ int ServeMain(const std::vector<std::string>& args) {
               host.find(':') != std::string::npos ? ("[" + host + "]").c_str() : host.c_str(),
               server.port(), opt.web_root.empty() ? "placeholder page" : opt.web_root.c_str(),
               server.api().store()->path().c_str());
+  // The only output that shows the tokens (docs/security.md): the links to open, as Jupyter
+  // prints them.
+  if (!opt.token.empty()) {
+    const std::string base = "http://" + LinkHost(opt) + ":" + std::to_string(server.port());
+    std::printf("  operator (may change everything): %s/?token=%s\n", base.c_str(),
+                opt.token.c_str());
+    std::printf("  viewer (watch and read only):     %s/?token=%s\n", base.c_str(),
+                opt.viewer_token.c_str());
+  } else {
+    std::printf("  no token needed (loopback); --token or --bind beyond loopback turns it on\n");
+  }
   std::fflush(stdout);
   int sig = 0;
   sigwait(&set, &sig);

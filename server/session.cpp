@@ -110,7 +110,8 @@ void ChangeHistory::Record(const Params& before, const Params& after, double t,
   ring_.erase(ring_.begin() + static_cast<std::ptrdiff_t>(cursor_), ring_.end());  // no redo
   if (mergeable && !had_undone && !ring_.empty()) {
     ParamChange& last = ring_.back();
-    bool same = last.source == source && last.note == note && last.keys.size() == keys.size() &&
+    bool same = last.source == source && last.note == note && last.role == role_ &&
+                last.keys.size() == keys.size() &&
                 std::chrono::duration<double>(now - last.last).count() <= kMergeWindow;
     for (std::size_t i = 0; same && i < keys.size(); ++i) same = last.keys[i].key == keys[i].key;
     if (same) {
@@ -118,6 +119,7 @@ void ChangeHistory::Record(const Params& before, const Params& after, double t,
       last.last = now;
       last.t = t;
       last.wall_ms = WallMs();
+      role_.clear();
       return;
     }
   }
@@ -127,6 +129,8 @@ void ChangeHistory::Record(const Params& before, const Params& after, double t,
   c.wall_ms = WallMs();
   c.source = source;
   c.note = note;
+  c.role = std::move(role_);
+  role_.clear();
   c.keys = std::move(keys);
   c.last = now;
   ring_.push_back(std::move(c));
@@ -171,6 +175,7 @@ Json ChangeHistory::ToJson() const {
                         {"wall", IsoTime(c.wall_ms)},
                         {"source", c.source},
                         {"note", c.note},
+                        {"role", c.role},
                         {"undone", i >= cursor_},
                         {"changes", std::move(keys)}});
   }
@@ -493,8 +498,10 @@ void Session::SetValuesLocked(const Params& values, const std::string& source,
   PublishParamsLocked();
 }
 
-Result<Json> Session::PatchParams(const ParamPatchRequest& req, const std::string& source) {
+Result<Json> Session::PatchParams(const ParamPatchRequest& req, const std::string& source,
+                                  const std::string& role) {
   std::lock_guard lk(m_);
+  changes_.SetRole(role);
   const Params before = sim_->params();
   if (auto e = ApplyPatchRequest(sim_->params(), req)) return *e;
   // A gain-set apply is one change of its own; page and script edits merge into drags.
@@ -563,9 +570,10 @@ void Session::ClearDisturbances() {
   WakeLocked();
 }
 
-Result<Json> Session::Control(const ControlRequest& c) {
+Result<Json> Session::Control(const ControlRequest& c, const std::string& role) {
   using A = ControlRequest::Action;
   std::lock_guard lk(m_);
+  changes_.SetRole(role);
   if (c.if_unused) {
     // Only a session nobody uses: never changed by a request, no other stream than the
     // caller's, no read for a while. Such a reset does not count as a change either.

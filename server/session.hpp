@@ -77,6 +77,7 @@ struct ParamChange {
   std::int64_t wall_ms{0};  // Unix time (ms)
   std::string source;       // X-QuadLab-Source (page, script, ...), gainset, load, revert
   std::string note;         // e.g. the gain set's name
+  std::string role;         // operator | local (no token in force) | "" (the server itself)
   std::vector<Key> keys;
   std::chrono::steady_clock::time_point last;  // of the latest merged change
 };
@@ -107,8 +108,12 @@ class ChangeHistory {
   Json ToJson() const;
   std::size_t size() const { return ring_.size(); }
   std::size_t cursor() const { return cursor_; }
+  /// The role of whoever makes the next recorded change (issue 20); Record takes it and
+  /// clears it. Records of different roles never merge.
+  void SetRole(std::string role) { role_ = std::move(role); }
 
  private:
+  std::string role_;
   std::deque<ParamChange> ring_;
   std::size_t cursor_{0};
   std::uint64_t next_id_{1};
@@ -152,7 +157,9 @@ class Session {
   Json ParamsJson() const;
   /// All or nothing; on success publishes `event: params` and returns the changed values.
   /// `source` names who made the change (X-QuadLab-Source: page, script, gainset, ...).
-  Result<Json> PatchParams(const ParamPatchRequest& req, const std::string& source = "api");
+  /// `role`: the caller's (operator, local), kept in the change history (issue 20).
+  Result<Json> PatchParams(const ParamPatchRequest& req, const std::string& source = "api",
+                           const std::string& role = "");
   /// The current controller values with the session's controllers and scenario (a gain set
   /// without a name).
   GainSetRecord GainSetSnapshot() const;
@@ -167,7 +174,7 @@ class Session {
   std::uint64_t param_version() const;
   /// pause / resume / reset / step / load / time_scale / undo / redo / revert. Returns the new
   /// status object.
-  Result<Json> Control(const ControlRequest& c);
+  Result<Json> Control(const ControlRequest& c, const std::string& role = "");
   /// Recorded samples with t > since, per vehicle, with current metrics; and the run's meta.
   std::vector<SeriesResult> History(double since, BatchMeta* meta) const;
 
