@@ -35,6 +35,12 @@ if(NODE_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.mjs)
                    --quadlab $<TARGET_FILE:quadlab> --web-root ${CMAKE_SOURCE_DIR}/web
                    --artifacts ${CMAKE_BINARY_DIR}/artifacts)
   set_tests_properties(browser_ux PROPERTIES LABELS browser TIMEOUT 660)
+  # Access control (issue 20): token prompt, cookie flow, viewer page.
+  add_test(NAME browser_access
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/access.mjs
+                   --quadlab $<TARGET_FILE:quadlab> --web-root ${CMAKE_SOURCE_DIR}/web
+                   --artifacts ${CMAKE_BINARY_DIR}/artifacts)
+  set_tests_properties(browser_access PROPERTIES LABELS browser TIMEOUT 300)
 endif()
 
 # libFuzzer target over the request decoders (clang only): configure a separate build with

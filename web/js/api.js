@@ -48,6 +48,8 @@ export class Api {
   get base() { return `/api/sessions/${encodeURIComponent(this.session)}`; }
 
   health() { return request('GET', '/api/health'); }
+  /** {role: "operator"|"viewer", token_required, can_write}; 401 when a token is needed. */
+  whoami() { return request('GET', '/api/whoami'); }
   async scenarios() { return listOf(await request('GET', '/api/scenarios'), 'scenarios'); }
   async controllers() { return listOf(await request('GET', '/api/controllers'), 'controllers'); }
   snapshot() { return request('GET', this.base); }
@@ -144,6 +146,9 @@ export class Stream {
       es.close();
       this.es = null;
       if (this.stopped) return;
+      // EventSource hides the status: the page checks whether a token is what is missing
+      // (it then stops this stream and asks for one instead of "reconnecting").
+      this.h.onError?.();
       this.failures += 1;
       this.h.onState?.(this.failures >= 2 ? 'offline' : 'reconnecting', `retry in ${(this.delay / 1000).toFixed(1)} s`);
       this.timer = setTimeout(() => this.connect(), this.delay);

@@ -9,6 +9,7 @@ import { MetricsTable } from './metrics_table.js';
 import { PaperView } from './paper_view.js';
 import { Workbench } from './workbench.js';
 import { fmt } from './units.js';
+import { showTokenPrompt, applyRole } from './access.js';
 
 const $ = (id) => document.getElementById(id);
 const session = new URLSearchParams(location.search).get('session') || 'default';
@@ -100,7 +101,8 @@ $('dl-json').href = api.historyUrl('json');
 document.addEventListener('keydown', (ev) => {
   const t = ev.target;
   if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
-  if (mode !== 'live') return;  // the shortcuts act on the live session
+  if (mode !== 'live') return;
+  if (document.body.dataset.role === 'viewer') return;  // read only (issue 20)  // the shortcuts act on the live session
   if (t instanceof HTMLInputElement || t instanceof HTMLSelectElement || t instanceof HTMLTextAreaElement || t instanceof HTMLButtonElement) return;
   if (ev.key === ' ') { ev.preventDefault(); pauseBtn.click(); }
   else if (ev.key === '.') $('btn-step').click();
@@ -116,7 +118,7 @@ let vehicleSig = '';
 function setConn(state, detail) {
   const c = $('conn');
   c.dataset.state = state;
-  $('conn-text').textContent = { connecting: 'connecting…', live: 'live', reconnecting: 'reconnecting…', offline: 'offline' }[state]
+  $('conn-text').textContent = { connecting: 'connecting…', live: 'live', reconnecting: 'reconnecting…', offline: 'offline', locked: 'token needed' }[state]
     + (detail && state !== 'live' ? ` (${detail})` : '');
   // While the server is unreachable the readouts are stale: say so instead of "running".
   const stale = state === 'offline' || state === 'reconnecting';
@@ -163,7 +165,7 @@ function setTimeScales({ min, max }) {
 // on a long-settled session, a one-line hint says what to do.
 let firstViewDone = false;
 async function firstView() {
-  if (firstViewDone || session !== 'default') return;
+  if (firstViewDone || session !== 'default' || document.body.dataset.role === 'viewer') return;
   firstViewDone = true;
   try {
     const st = await api.control({ action: 'reset', if_unused: true });
@@ -267,6 +269,7 @@ const stream = new Stream(api.eventsUrl(), {
   onFrame,
   onParams: (d) => { params.onEvent(d); workbench.onParams(); },
   onStatus: (d) => { if (d && d.status && lastFrame) updateReadouts({ ...lastFrame, ...d }); },
+  onError: () => { checkAccess(); },
   onOpen: async (again) => {
     if (!again) await firstView();  // before any read: a read counts as use
     // On every (re)connect re-read what may have changed while we were away.
@@ -282,7 +285,25 @@ const stream = new Stream(api.eventsUrl(), {
     if (again) toast('Reconnected to the server', 'info');
   },
 });
-stream.start();
+// Access control (issue 20): who am I? A 401 means a token is needed: ask for it instead of
+// trying to connect; a viewer gets the read-only page.
+let roleApplied = false;
+async function checkAccess() {
+  try {
+    const who = await api.whoami();
+    if (!roleApplied) applyRole(who, notice);
+    roleApplied = true;
+    return true;
+  } catch (e) {
+    if (e.status === 401) {
+      stream.stop();
+      showTokenPrompt(setConn);
+      return false;
+    }
+    return true;  // unreachable or an older server: the stream's retries handle it
+  }
+}
+if (await checkAccess()) stream.start();
 
 // --- animation loop: one setData per plot and one 3D render per frame ------------------------
 function tick() {
