@@ -176,6 +176,12 @@ std::string KeptToken(const std::string& dir, const std::string& name, bool rene
     std::error_code ec;
     if (std::filesystem::exists(path, ec)) return ReadTokenFile(path, error);
   }
+  {
+    // The data folder may not exist yet (the store makes it later): make it, private.
+    std::error_code ec;
+    if (std::filesystem::create_directories(dir, ec))
+      std::filesystem::permissions(dir, std::filesystem::perms::owner_all, ec);
+  }
   const std::string token = NewToken();
   // Written beside and renamed over: a crash leaves the old token or the new, never half.
   const std::string tmp = path + ".tmp";
