@@ -72,7 +72,8 @@ const std::string& PlaceholderPage() {
   return page;
 }
 
-Result<std::vector<SeriesResult>> RunSimulate(const SimulateSpec& spec, BatchMeta* meta) {
+Result<std::vector<SeriesResult>> RunSimulate(const SimulateSpec& spec, BatchMeta* meta,
+                                              const CancelFlag* cancel) {
   auto built = BuildSimulation(spec.config, spec.params);
   if (!built) return built.error();
   Simulation& sim = *built.value();
@@ -86,12 +87,13 @@ Result<std::vector<SeriesResult>> RunSimulate(const SimulateSpec& spec, BatchMet
     traj.yaw = r.yaw;
     sim.SetReference(traj);
   }
-  auto runs = RunBatch(sim, spec.duration);
+  auto runs = RunBatch(sim, spec.duration, true, cancel);
   if (meta) *meta = MetaOf(sim, spec.duration);
   return runs;
 }
 
-Result<Json> RunSimulateSweep(const SimulateSpec& spec, unsigned threads) {
+Result<Json> RunSimulateSweep(const SimulateSpec& spec, unsigned threads,
+                              const CancelFlag* cancel) {
   if (!spec.sweep) return MakeError(422, "invalid", "no sweep in the request", "sweep");
   const SweepRequest& w = *spec.sweep;
   {
@@ -112,7 +114,7 @@ Result<Json> RunSimulateSweep(const SimulateSpec& spec, unsigned threads) {
   if (const std::string e = ValidateSweep(s); !e.empty())
     return MakeError(422, "invalid", "sweep: " + e, "sweep");
   try {
-    const auto members = RunSweepParallel(s, threads);
+    const auto members = RunSweepParallel(s, threads, cancel);
     return SweepToJson(s, members, ComputeEnvelope(s, members));
   } catch (const std::invalid_argument& e) {
     return MakeError(422, "invalid", std::string("sweep: ") + e.what(), "sweep");
@@ -487,6 +489,7 @@ void Api::BuildRoutes() {
         "\"sweep\": many runs on all cores, per-run metrics, percentiles and envelopes";
     r.request_schema = "SimulateSpec", r.response_schema = "SimulateResult";
     r.query = {"format"};
+    r.batch = true;
     r.handler = [this, lim](const ApiRequest& q) {
       auto fmt = Format(q);
       if (!fmt) return ErrorResponse(fmt.error());
@@ -498,16 +501,32 @@ void Api::BuildRoutes() {
             MakeError(503, "limit_reached", "too many batch runs at once; retry shortly"));
       }
       SlotGuard guard{active_batches_};
+      // Cancelled (the client went away, or shutdown): the slot is free as soon as the core
+      // has stopped, within a few thousand steps. Nobody reads this answer.
+      const auto cancelled = [] {
+        return ErrorResponse(MakeError(
+            503, "cancelled", "the run was cancelled (the client went away or the server stops)"));
+      };
       if (spec.value().sweep) {
         if (fmt.value() == "csv")
           return ErrorResponse(MakeError(
               422, "invalid", "format=csv is not available for a sweep (JSON only)", "format"));
-        auto out = RunSimulateSweep(spec.value());
+        Result<Json> out = MakeError(500, "internal", "internal error");
+        try {
+          out = RunSimulateSweep(spec.value(), 0, q.cancel);
+        } catch (const RunCancelled&) {
+          return cancelled();
+        }
         if (!out) return ErrorResponse(out.error());
         return JsonResponse(200, out.value());
       }
       BatchMeta meta;
-      auto runs = RunSimulate(spec.value(), &meta);
+      Result<std::vector<SeriesResult>> runs = MakeError(500, "internal", "internal error");
+      try {
+        runs = RunSimulate(spec.value(), &meta, q.cancel);
+      } catch (const RunCancelled&) {
+        return cancelled();
+      }
       if (!runs) return ErrorResponse(runs.error());
       ApiResponse res;
       if (fmt.value() == "csv") {

@@ -26,6 +26,9 @@ struct ApiRequest {
   std::string source;          // the X-QuadLab-Source header ("" if none): who made a change
   Role role{Role::kOperator};  // who is asking (the HTTP layer's token check)
   bool token_required{false};  // the server requires a token (issue 20)
+  /// Set by the HTTP layer while a batch route runs (Route::batch): the client went away or
+  /// the server is stopping. Long handlers pass it to the core, which stops (issue 12).
+  const CancelFlag* cancel{nullptr};
 };
 
 /// The source of a change for the history: the request's X-QuadLab-Source if it is 1-32
@@ -58,12 +61,17 @@ struct Route {
   std::string content_type{"application/json"};  // of the success response
   bool streaming{false};                         // SSE: served by the HTTP layer, handler unused
   Role role{Role::kOperator};  // the role it needs: RequiredRole(operation_id) (auth.hpp)
+  /// A batch run (POST /api/simulate): the HTTP layer runs the handler on a thread of its own
+  /// with ApiRequest::cancel, and cancels it when the client goes away (http_server.cpp).
+  bool batch{false};
   std::function<ApiResponse(const ApiRequest&)> handler;
 };
 
 /// POST /api/simulate with a "sweep" member: every member on `threads` threads (0: all
 /// cores), answered as SweepToJson (server/sweep_runner.hpp); 422 if the sweep is invalid.
-Result<Json> RunSimulateSweep(const SimulateSpec& spec, unsigned threads = 0);
+/// Throws RunCancelled (sim.hpp) when `cancel` is set.
+Result<Json> RunSimulateSweep(const SimulateSpec& spec, unsigned threads = 0,
+                              const CancelFlag* cancel = nullptr);
 
 struct ApiOptions {
   std::size_t max_concurrent_batches{2};  // POST /api/simulate running at once
@@ -106,7 +114,9 @@ class Api {
 };
 
 /// Runs a decoded batch request through the core (same code path as `quadlab run`).
-Result<std::vector<SeriesResult>> RunSimulate(const SimulateSpec& spec, BatchMeta* meta);
+/// Throws RunCancelled (sim.hpp) when `cancel` is set.
+Result<std::vector<SeriesResult>> RunSimulate(const SimulateSpec& spec, BatchMeta* meta,
+                                              const CancelFlag* cancel = nullptr);
 
 /// The OpenAPI 3.0 document for a route table.
 Json BuildOpenApi(const std::vector<Route>& routes, const std::string& version);

@@ -6,6 +6,8 @@
 #include <regex>
 #include <set>
 
+#include "sweep.hpp"  // SweepSteps
+
 namespace quadlab {
 
 namespace {
@@ -910,16 +912,17 @@ Result<SweepRequest> DecodeSweepJson(const Json& j, const SimulateSpec& s,
                          "seeds); at most " + std::to_string(lim.max_sweep_members),
                      "sweep");
   }
-  const double cost = static_cast<double>(w.members()) * s.duration *
-                      static_cast<double>(s.config.controllers.size()) *
-                      (w.counterfactual ? 2.0 : 1.0);  // the twin runs are as dear
-  if (cost > lim.max_sweep_seconds) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.0f", lim.max_sweep_seconds);
+  // The budget counts steps (issue 12): at dt = 1e-4 a member costs ten times what it costs at
+  // the default 0.001; the twin runs of counterfactual metrics are as dear as the members.
+  const double cost = SweepSteps(w.members(), s.config.controllers.size(), s.duration, s.config.dt,
+                                 w.counterfactual);
+  if (cost > lim.max_sweep_steps) {
     return MakeError(422, "out_of_range",
-                     "members x duration x controllers is " + std::to_string(std::llround(cost)) +
-                         " simulated seconds; at most " + buf +
-                         " per request (fewer seeds or a shorter duration)",
+                     "members x controllers x duration / dt" +
+                         std::string(w.counterfactual ? " x 2 (counterfactual)" : "") + " is " +
+                         std::to_string(std::llround(cost)) + " steps; at most " +
+                         std::to_string(std::llround(lim.max_sweep_steps)) +
+                         " per request (fewer members, a shorter duration or a larger dt)",
                      "sweep");
   }
   std::optional<double> period;
@@ -1003,6 +1006,18 @@ Result<SimulateSpec> DecodeSimulateSpec(std::string_view body, const DecodeLimit
                            std::to_string(lim.max_batch_samples) +
                            " samples per vehicle; raise sample_period or shorten duration",
                        "duration");
+    }
+    if (j.find("sweep") == j.end()) {
+      // A single run's budget in steps (a sweep has its own, below).
+      const double steps =
+          SweepSteps(1, s.config.controllers.size(), s.duration, s.config.dt, false);
+      if (steps > lim.max_run_steps) {
+        return MakeError(422, "out_of_range",
+                         "controllers x duration / dt is " + std::to_string(std::llround(steps)) +
+                             " steps; at most " + std::to_string(std::llround(lim.max_run_steps)) +
+                             " per run (a shorter duration, a larger dt or fewer controllers)",
+                         "duration");
+      }
     }
     if (auto it = j.find("params"); it != j.end()) {
       auto p = DecodeParamPatchJson(*it, lim);

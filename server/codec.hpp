@@ -160,7 +160,13 @@ struct DecodeLimits {
   double max_reference{1000};           // |x|, |y|, |z| (m); |yaw| <= 100 rad
   std::int64_t max_steps{100000};       // control "step"
   std::size_t max_sweep_members{2000};  // POST /api/simulate with "sweep"
-  double max_sweep_seconds{40000};      // members x duration x vehicles (simulated s)
+  /// Budgets in vehicle-steps (duration / dt x controllers), not simulated seconds: a run at
+  /// dt = 1e-4 costs ten times one at the default 0.001 (issue 12).
+  /// A single run: 600 s x all 4 controllers at dt = 0.001 (--max-batch-duration scales it).
+  double max_run_steps{600.0 / 0.001 * static_cast<double>(kAllControllers.size())};
+  /// A sweep: members x controllers x duration / dt, x 2 with counterfactual twins
+  /// (40 000 simulated s at the default dt).
+  double max_sweep_steps{4e7};
   double min_time_scale{0.1}, max_time_scale{10};
 };
 

@@ -14,9 +14,11 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <future>
 #include <map>
 #include <mutex>
 #include <regex>
+#include <set>
 #include <thread>
 
 #include "auth.hpp"
@@ -109,6 +111,21 @@ std::string BindError(const std::string& host, int port) {
   return why;
 }
 
+/// The answer of a route handler, as httplib's response.
+void Apply(const ApiResponse& a, httplib::Response& res) {
+  res.status = a.status;
+  for (const auto& [k, v] : a.headers) res.set_header(k, v);
+  if (a.content_type.rfind("text/html", 0) != 0) res.set_header("Cache-Control", "no-store");
+  res.set_content(a.body, a.content_type);
+}
+
+/// A batch run in flight: its cancel flag (read by the core) and its handler's answer. The
+/// future (std::async) waits for the handler's thread when it goes, so `cancel` outlives it.
+struct BatchJob {
+  CancelFlag cancel{false};
+  std::future<ApiResponse> result;
+};
+
 }  // namespace
 
 struct HttpServer::Impl {
@@ -177,9 +194,79 @@ struct HttpServer::Impl {
     return l;
   }
 
+  // Batch runs in flight (issue 12): Stop() cancels them all.
+  std::mutex batches_m;
+  std::set<std::shared_ptr<BatchJob>> batches;
+  void RunBatchRoute(const std::function<ApiResponse(const ApiRequest&)>& handler, ApiRequest q,
+                     httplib::Response& res);
+
   void Setup();
   void ServeEvents(const httplib::Request& req, httplib::Response& res);
 };
+
+// A batch run (issue 12, item 4). httplib 0.11.4 cannot tell that a client went away while a
+// handler computes, and a client that closes its socket normally sends only a FIN, which a
+// half-closed client (one that sent its whole request and waits for the answer) sends too:
+// only a write shows the difference (the second write to a closed peer fails). So the handler
+// runs on a thread of its own with a cancel flag; a run that takes longer than
+// batch_commit_ms is answered 200 with a chunked JSON body that gets a space every
+// batch_pad_ms, and a failed write cancels the run: the core stops within kCancelPollSteps
+// steps and the batch slot is free at once. The status is then fixed: an error after that
+// point (only a cancellation at shutdown can happen; the request was validated before)
+// ends the transfer without its last chunk. CSV has no white space to spare: a CSV run is
+// waited for (its step budget bounds it) and cancelled only at shutdown.
+void HttpServer::Impl::RunBatchRoute(const std::function<ApiResponse(const ApiRequest&)>& handler,
+                                     ApiRequest q, httplib::Response& res) {
+  auto job = std::make_shared<BatchJob>();
+  {
+    std::lock_guard lk(batches_m);
+    if (stopping) job->cancel = true;
+    batches.insert(job);
+  }
+  auto forget = [this, job] {
+    std::lock_guard lk(batches_m);
+    batches.erase(job);
+  };
+  const auto fmt = q.query.find("format");
+  const bool csv = fmt != q.query.end() && fmt->second == "csv";
+  q.cancel = &job->cancel;
+  job->result = std::async(std::launch::async, [handler, q = std::move(q)] { return handler(q); });
+  if (csv || job->result.wait_for(std::chrono::milliseconds(opt.batch_commit_ms)) ==
+                 std::future_status::ready) {
+    const ApiResponse a = job->result.get();
+    forget();
+    Apply(a, res);
+    return;
+  }
+  res.status = 200;
+  res.set_header("Cache-Control", "no-store");
+  const auto pad = std::chrono::milliseconds(std::max(10, opt.batch_pad_ms));
+  res.set_chunked_content_provider(
+      "application/json",
+      [job, pad](std::size_t, httplib::DataSink& sink) {
+        for (;;) {
+          if (job->result.wait_for(pad) == std::future_status::ready) {
+            const ApiResponse a = job->result.get();
+            if (a.status != 200) return false;  // too late for its status: cut short
+            constexpr std::size_t kPiece = 1 << 20;
+            for (std::size_t off = 0; off < a.body.size(); off += kPiece)
+              if (!sink.write(a.body.data() + off, std::min(kPiece, a.body.size() - off)))
+                return false;
+            sink.done();
+            return true;
+          }
+          if (!sink.write(" ", 1)) {  // the client is gone (a reset or a failed write)
+            job->cancel = true;
+            return false;
+          }
+        }
+      },
+      [job, forget](bool) {
+        job->cancel = true;  // (no effect once the run is over)
+        if (job->result.valid()) job->result.wait();
+        forget();
+      });
+}
 
 void HttpServer::Impl::AutosaveOnce() {
   for (const auto& s : sessions.List()) {
@@ -598,7 +685,8 @@ void HttpServer::Impl::Setup() {
       continue;
     }
     auto handler = r.handler;
-    auto fn = [this, handler](const httplib::Request& req, httplib::Response& res) {
+    auto fn = [this, handler, batch = r.batch](const httplib::Request& req,
+                                               httplib::Response& res) {
       ApiRequest q;
       q.method = req.method;
       q.path = req.path;
@@ -608,11 +696,11 @@ void HttpServer::Impl::Setup() {
       q.source = req.get_header_value("X-QuadLab-Source");
       q.role = RoleOf(req);
       q.token_required = token_required();
-      ApiResponse a = handler(q);
-      res.status = a.status;
-      for (const auto& [k, v] : a.headers) res.set_header(k, v);
-      if (a.content_type.rfind("text/html", 0) != 0) res.set_header("Cache-Control", "no-store");
-      res.set_content(a.body, a.content_type);
+      if (batch) {
+        RunBatchRoute(handler, std::move(q), res);
+        return;
+      }
+      Apply(handler(q), res);
     };
     if (r.method == "GET")
       svr.Get(r.pattern, fn);
@@ -711,7 +799,12 @@ bool HttpServer::Start(std::string* error) {
 void HttpServer::Stop() {
   Impl& d = *impl_;
   if (d.stopped.exchange(true)) return;
-  d.stopping = true;
+  {
+    // Running batches stop first (within a few thousand steps): their workers then return.
+    std::lock_guard lk(d.batches_m);
+    d.stopping = true;
+    for (const auto& job : d.batches) job->cancel = true;
+  }
   if (d.autosaver.joinable()) {
     {
       std::lock_guard lk(d.autosave_m);

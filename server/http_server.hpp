@@ -30,6 +30,12 @@ struct ServerOptions {
   std::size_t max_head_bytes{32 * 1024};  // request line + headers; past it 431
   int heartbeat_ms{1000};                 // SSE heartbeat comment when no frame came in this time
   int retry_ms{2000};                     // SSE retry: advice to the browser
+  /// Batch runs (POST /api/simulate, issue 12): one still running after batch_commit_ms is
+  /// answered 200 with a chunked JSON body that starts with a space every batch_pad_ms until
+  /// the result is there (JSON allows white space before the value). A client that went away
+  /// makes such a write fail, and its run is cancelled; a half-closed client is still answered.
+  int batch_commit_ms{1000};
+  int batch_pad_ms{250};
   bool access_log{false};
   bool create_default{true};
   /// The data folder (DIR/quadlab.db holds the gain sets). Empty: an in-memory store that

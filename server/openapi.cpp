@@ -236,7 +236,12 @@ Json Schemas() {
          {{"type", "number"},
           {"minimum", 0},
           {"maximum", lim.max_batch_duration},
-          {"description", "s; absent or 0: the scenario's duration"}}},
+          {"description",
+           "s; absent or 0: the scenario's duration. A single run costs controllers x "
+           "duration / dt steps, at most " +
+               std::to_string(static_cast<long long>(lim.max_run_steps)) +
+               " (600 s x all 4 controllers at the default dt = 0.001, a tenth of that at 1e-4); "
+               "else 422 out_of_range"}}},
         {"params", Ref("ParamPatch")},
         {"disturbances",
          {{"type", "array"},
@@ -255,9 +260,11 @@ Json Schemas() {
       {"description",
        "Many runs of the request on all cores: one member per parameter set x seed. Members "
        "<= " +
-           std::to_string(lim.max_sweep_members) + "; members x duration x controllers <= " +
-           std::to_string(static_cast<long long>(lim.max_sweep_seconds)) +
-           " simulated s. Not with reference or ?format=csv."},
+           std::to_string(lim.max_sweep_members) +
+           "; members x controllers x duration / dt (x 2 with counterfactual) <= " +
+           std::to_string(static_cast<long long>(lim.max_sweep_steps)) +
+           " steps (40 000 simulated s at dt = 0.001, 4 000 at 1e-4). Not with reference or "
+           "?format=csv."},
       {"properties",
        {{"param_sets",
          {{"type", "array"},
@@ -719,6 +726,14 @@ Json BuildOpenApi(const std::vector<Route>& routes, const std::string& version) 
       params.push_back(Json{{"name", q}, {"in", "query"}, {"required", false}, {"schema", schema}});
     }
     if (!params.empty()) op["parameters"] = std::move(params);
+    if (r.batch)
+      op["description"] =
+          "At most two batch runs at once (503 limit_reached). A run still computing after 1 s "
+          "is answered 200 with a chunked JSON body that starts with spaces (one every 250 ms "
+          "while it runs; JSON allows white space before the value): a client that went away "
+          "makes such a write fail and its run is cancelled, its slot free at once. A "
+          "half-closed client (it sent its whole request) is answered. CSV answers are not "
+          "padded (waited for; cancelled only at shutdown). Shutdown cancels every run.";
     if (!r.request_schema.empty()) {
       op["requestBody"] = {
           {"required", r.request_schema != "SessionSpec" && r.request_schema != "SimulateSpec"},

@@ -33,7 +33,8 @@ void ServeUsage(std::FILE* f) {
       "  --threads N              HTTP worker threads (default max-streams + 32)\n"
       "  --max-sessions N         live sessions, default included (default 16)\n"
       "  --max-disturbances N     disturbances per session (default 64)\n"
-      "  --max-batch-duration S   longest POST /api/simulate run in seconds (default 600)\n"
+      "  --max-batch-duration S   longest POST /api/simulate run in seconds (default 600); a run\n"
+      "                           may cost S / 0.001 x 4 vehicle-steps (a smaller dt: shorter)\n"
       "  --history S              seconds of samples kept per session (default 120)\n"
       "  --max-body BYTES         request body cap (default 262144)\n"
       "  --data DIR               data folder: DIR/quadlab.db holds the gain sets (default\n"
@@ -161,6 +162,9 @@ ServeArgs ParseServeArgs(const std::vector<std::string>& args) {
       opt.session.limits.max_batch_duration = *d;
       opt.session.limits.max_batch_samples =
           static_cast<std::size_t>(*d / 0.01) + 1;  // at the default sample period
+      // The step budget of a single run: this duration with every controller at the default
+      // dt (a smaller dt buys a shorter run).
+      opt.session.limits.max_run_steps = *d / 0.001 * static_cast<double>(kAllControllers.size());
     } else if (a == "--history") {
       auto d = ParseReal(v, 1, 3600);
       if (!d) return bad();

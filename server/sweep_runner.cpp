@@ -9,18 +9,29 @@
 
 namespace quadlab {
 
-std::vector<SweepMember> RunSweepParallel(const SweepSpec& spec, unsigned threads) {
+std::vector<SweepMember> RunSweepParallel(const SweepSpec& spec, unsigned threads,
+                                          const CancelFlag* cancel) {
   const std::size_t n = SweepSize(spec);
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   threads = static_cast<unsigned>(std::min<std::size_t>(threads, n));
   std::vector<SweepMember> out(n);
   std::atomic<std::size_t> next{0};
+  std::atomic<bool> cancelled{false};  // some member was skipped or stopped
   std::exception_ptr error;
   std::mutex error_mu;
   auto work = [&] {
     for (std::size_t i = next++; i < n; i = next++) {
+      if (CancelRequested(cancel)) {  // between members
+        cancelled = true;
+        next = n;
+        break;
+      }
       try {
-        out[i] = RunSweepMember(spec, i);
+        out[i] = RunSweepMember(spec, i, cancel);
+      } catch (const RunCancelled&) {
+        cancelled = true;
+        next = n;
+        break;
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mu);
         if (!error) error = std::current_exception();
@@ -31,6 +42,7 @@ std::vector<SweepMember> RunSweepParallel(const SweepSpec& spec, unsigned thread
   for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
   work();
   for (auto& t : pool) t.join();
+  if (cancelled) throw RunCancelled();
   if (error) std::rethrow_exception(error);
   return out;
 }

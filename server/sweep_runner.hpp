@@ -12,8 +12,11 @@ namespace quadlab {
 
 /// Runs every member of `spec` on `threads` worker threads (0: hardware concurrency), members
 /// handed out one at a time through an atomic counter. The result is ordered by member index
-/// and does not depend on the thread count. `spec` must validate (ValidateSweep).
-std::vector<SweepMember> RunSweepParallel(const SweepSpec& spec, unsigned threads = 0);
+/// and does not depend on the thread count. `spec` must validate (ValidateSweep). When
+/// `cancel` is set, no further member starts, the running ones stop within kCancelPollSteps
+/// steps, and RunCancelled is thrown once every thread has stopped.
+std::vector<SweepMember> RunSweepParallel(const SweepSpec& spec, unsigned threads = 0,
+                                          const CancelFlag* cancel = nullptr);
 
 /// {"scenario","duration","size","members":[{"index","set","seed","drawn":{...},"status",
 ///  "reason","metrics":[{"controller","metrics":{axis:{...}}}]}],

@@ -368,7 +368,8 @@ void Counterfactual::Fill(std::size_t i, std::array<AxisMetrics, 6>& m) const {
   }
 }
 
-std::vector<SeriesResult> RunBatch(Simulation& sim, double duration, bool counterfactual) {
+std::vector<SeriesResult> RunBatch(Simulation& sim, double duration, bool counterfactual,
+                                   const CancelFlag* cancel) {
   std::vector<SeriesResult> out(sim.vehicles().size());
   const auto steps = static_cast<std::int64_t>(std::llround(duration / sim.dt()));
   const auto expected = static_cast<std::size_t>(duration / sim.sample_period()) + 2;
@@ -380,6 +381,7 @@ std::vector<SeriesResult> RunBatch(Simulation& sim, double duration, bool counte
   std::unique_ptr<Counterfactual> cf;
   if (counterfactual) cf = std::make_unique<Counterfactual>(sim, duration);
   for (std::int64_t k = 0; k < steps && !sim.diverged(); ++k) {
+    if (k % kCancelPollSteps == 0 && CancelRequested(cancel)) throw RunCancelled();
     const bool sampled = sim.Step();
     if (cf) cf->Step(sim);
     if (sampled)

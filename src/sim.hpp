@@ -3,8 +3,10 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -199,11 +201,28 @@ struct SeriesResult {
   VehicleFailure failure{};
 };
 
+/// Cancellation of long runs (issue 12): a flag the caller may set from another thread (the
+/// server sets it when the client went away or at shutdown). The core only reads it: between
+/// sweep members and every kCancelPollSteps steps, then throws RunCancelled. Null: never.
+using CancelFlag = std::atomic<bool>;
+inline constexpr std::int64_t kCancelPollSteps = 4096;
+inline bool CancelRequested(const CancelFlag* cancel) {
+  return cancel != nullptr && cancel->load(std::memory_order_relaxed);
+}
+/// Thrown by RunBatch and RunSweepMember when their CancelFlag was set; the run's partial
+/// result is dropped.
+class RunCancelled : public std::runtime_error {
+ public:
+  RunCancelled() : std::runtime_error("the run was cancelled") {}
+};
+
 /// Runs `sim` for `duration` seconds (stops early once every vehicle failed), recording every
 /// sample, including the one at t = 0; a failed vehicle's samples end where it failed.
 /// With `counterfactual` (the default), peak_deviation and recovery_time are measured against
 /// the Counterfactual twin (when the run has a deterministic disturbance onset); without, they
-/// are NaN and only the raw and onset-relative figures are there.
-std::vector<SeriesResult> RunBatch(Simulation& sim, double duration, bool counterfactual = true);
+/// are NaN and only the raw and onset-relative figures are there. Throws RunCancelled when
+/// `cancel` is set (checked every kCancelPollSteps steps).
+std::vector<SeriesResult> RunBatch(Simulation& sim, double duration, bool counterfactual = true,
+                                   const CancelFlag* cancel = nullptr);
 
 }  // namespace quadlab

@@ -56,7 +56,13 @@ std::string ValidateSweep(const SweepSpec& s) {
   return {};
 }
 
-SweepMember RunSweepMember(const SweepSpec& s, std::size_t index) {
+double SweepSteps(std::size_t members, std::size_t controllers, double duration, double dt,
+                  bool counterfactual) {
+  return static_cast<double>(members) * static_cast<double>(controllers) *
+         std::round(duration / dt) * (counterfactual ? 2.0 : 1.0);
+}
+
+SweepMember RunSweepMember(const SweepSpec& s, std::size_t index, const CancelFlag* cancel) {
   if (index >= SweepSize(s)) throw std::invalid_argument("sweep member index out of range");
   const std::size_t per_set = std::max<std::size_t>(1, s.seeds);
   SweepMember m;
@@ -119,6 +125,7 @@ SweepMember RunSweepMember(const SweepSpec& s, std::size_t index) {
   std::unique_ptr<Counterfactual> cf;
   if (s.counterfactual) cf = std::make_unique<Counterfactual>(sim, duration);
   for (std::int64_t k = 1, to_record = every; k <= steps; ++k) {
+    if (k % kCancelPollSteps == 0 && CancelRequested(cancel)) throw RunCancelled();
     if (!sim.diverged()) {
       sim.Step();
       if (cf) cf->Step(sim);

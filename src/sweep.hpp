@@ -63,8 +63,15 @@ struct SweepMember {
 };
 
 /// Runs member `index` (0 <= index < SweepSize). Throws std::invalid_argument if the spec does
-/// not validate.
-SweepMember RunSweepMember(const SweepSpec& s, std::size_t index);
+/// not validate, RunCancelled when `cancel` is set (checked every kCancelPollSteps steps).
+SweepMember RunSweepMember(const SweepSpec& s, std::size_t index,
+                           const CancelFlag* cancel = nullptr);
+
+/// The cost of a sweep in vehicle-steps: members x controllers x duration / dt, twice that
+/// with counterfactual twins. The server's budget counts this, not simulated seconds: a run
+/// at dt = 1e-4 costs ten times one at the default 0.001 (issue 12).
+double SweepSteps(std::size_t members, std::size_t controllers, double duration, double dt,
+                  bool counterfactual);
 
 struct Envelope {
   std::vector<double> t;

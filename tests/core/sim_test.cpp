@@ -276,5 +276,21 @@ TEST(SimulationTest, SetReferenceRestartsStepMetrics) {
   EXPECT_NEAR(sim.vehicles()[0].state.z, 8.0, 0.04);
 }
 
+// Issue 12, item 4: RunBatch polls its cancel flag (every kCancelPollSteps steps, from the first)
+// and throws RunCancelled without stepping on; a flag that is never set changes nothing.
+TEST(SimulationTest, RunBatchStopsWhenCancelledAndAnUnsetFlagChangesNothing) {
+  CancelFlag flag{true};
+  Simulation sim{SimConfig{}};
+  EXPECT_THROW(RunBatch(sim, 20.0, true, &flag), RunCancelled);
+  EXPECT_EQ(sim.time(), 0.0);
+  flag = false;
+  Simulation a{SimConfig{}}, b{SimConfig{}};
+  const auto ra = RunBatch(a, 5.0, true, &flag);
+  const auto rb = RunBatch(b, 5.0);
+  ASSERT_EQ(ra[0].samples.size(), rb[0].samples.size());
+  EXPECT_EQ(ra[0].samples.back().s.x, rb[0].samples.back().s.x);
+  EXPECT_DOUBLE_EQ(a.time(), 5.0);
+}
+
 }  // namespace
 }  // namespace quadlab

@@ -151,5 +151,28 @@ TEST(SweepTest, DivergedMemberReportsAndMasksItsTrace) {
   EXPECT_TRUE(std::isfinite(m.traces[0][3].front()));
 }
 
+// Issue 12, item 4: a set cancel flag stops a member within kCancelPollSteps steps (RunCancelled);
+// a flag that is never set changes nothing.
+TEST(SweepTest, CancelFlagStopsAMemberAndAnUnsetOneChangesNothing) {
+  SweepSpec s = ShortSpec();
+  s.duration = 10;  // 10 000 steps: past the first poll at kCancelPollSteps
+  s.seeds = 2;
+  CancelFlag flag{true};
+  EXPECT_THROW(RunSweepMember(s, 0, &flag), RunCancelled);
+  flag = false;
+  s.duration = 5;
+  const SweepMember a = RunSweepMember(s, 1, &flag), b = RunSweepMember(s, 1);
+  ASSERT_EQ(a.traces[0][3].size(), b.traces[0][3].size());
+  EXPECT_EQ(0, std::memcmp(a.traces[0][3].data(), b.traces[0][3].data(),
+                           a.traces[0][3].size() * sizeof(double)));
+}
+
+// The budget counts steps: dt = 1e-4 costs ten times dt = 1e-3; counterfactual twins double it.
+TEST(SweepTest, StepsCountDtAndTwins) {
+  EXPECT_DOUBLE_EQ(SweepSteps(1000, 1, 20, 0.001, false), 2e7);
+  EXPECT_DOUBLE_EQ(SweepSteps(1000, 1, 20, 0.0001, false), 2e8);
+  EXPECT_DOUBLE_EQ(SweepSteps(10, 2, 20, 0.001, true), 8e5);
+}
+
 }  // namespace
 }  // namespace quadlab

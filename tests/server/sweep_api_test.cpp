@@ -145,5 +145,72 @@ TEST(SweepApiLimit, ConcurrencyLimitAppliesToSweeps) {
   ASSERT_EQ(found, 1) << "no POST /api/simulate route: the limit was never exercised";
 }
 
+// Issue 12, item 4: the budget counts steps, not simulated seconds. What is accepted at the
+// default dt = 0.001 costs ten times as much at dt = 1e-4 and is refused, naming the steps.
+TEST(SimulateBudget, CountsStepsNotSimulatedSeconds) {
+  const DecodeLimits lim;
+  auto ok = [&](const std::string& body) {
+    auto r = DecodeSimulateSpec(body, lim);
+    EXPECT_TRUE(r.ok()) << body << ": " << (r.ok() ? "" : r.error().message);
+  };
+  auto refused = [&](const std::string& body, const std::string& field) {
+    auto r = DecodeSimulateSpec(body, lim);
+    ASSERT_FALSE(r.ok()) << body;
+    EXPECT_EQ(r.error().status, 422) << body;
+    EXPECT_EQ(r.error().code, "out_of_range") << body;
+    EXPECT_EQ(r.error().field, field) << body;
+    EXPECT_NE(r.error().message.find("steps"), std::string::npos) << r.error().message;
+  };
+  // Sweeps: 1000 x 20 s x 1 controller = 2e7 steps at dt 0.001; 2e8 at 1e-4 (limit 4e7).
+  ok(R"({"duration":20,"sweep":{"seeds":1000}})");
+  refused(R"({"duration":20,"dt":0.0001,"sweep":{"seeds":1000}})", "sweep");
+  ok(R"({"duration":20,"dt":0.0001,"sweep":{"seeds":100}})");  // 2e7
+  // Counterfactual twins count twice: 2 x 1000 x 20 s = 4e7 (the limit), 2 x 1001 x 20 s past it.
+  ok(R"({"duration":20,"sweep":{"seeds":1000,"counterfactual":true}})");
+  refused(R"({"duration":20,"sweep":{"seeds":1001,"counterfactual":true}})", "sweep");
+  // Single runs: 600 s x all 4 controllers at dt 0.001 = 2.4e6 steps is the most; at 1e-4,
+  // 600 s of one controller (6e6) is past it, 240 s (2.4e6) is not.
+  ok(R"({"duration":600,"controllers":["pid-adrc","smc","ladrc","pid"]})");
+  refused(R"({"duration":600,"dt":0.0001,"sample_period":0.01})", "duration");
+  ok(R"({"duration":240,"dt":0.0001,"sample_period":0.01})");
+  refused(R"({"duration":100,"dt":0.0001,"controllers":["pid-adrc","smc","ladrc","pid"]})",
+          "duration");  // 4e6
+}
+
+// A set cancel flag: no member runs to its end, RunCancelled; the route answers 503 cancelled.
+TEST(SimulateCancel, SetFlagCancelsSweepsAndSingleRuns) {
+  SweepSpec s;
+  s.config.scenario = "paper-4.2";
+  s.duration = 10;
+  s.seeds = 8;
+  CancelFlag flag{true};
+  EXPECT_THROW(RunSweepParallel(s, 2, &flag), RunCancelled);
+  flag = false;
+  s.duration = 1;
+  s.seeds = 2;
+  EXPECT_EQ(RunSweepParallel(s, 2, &flag).size(), 2u);
+
+  SessionManager sessions(SessionOptions{}, 2);
+  Api api(sessions, ApiOptions{});
+  int found = 0;
+  for (const Route& r : api.routes()) {
+    if (r.method != "POST" || r.path != "/api/simulate") continue;
+    ++found;
+    EXPECT_TRUE(r.batch) << "the HTTP layer must run simulate as a cancellable batch";
+    flag = true;
+    for (const char* body : {R"({"duration":10,"sweep":{"seeds":4}})", R"({"duration":10})"}) {
+      ApiRequest q;
+      q.body = body;
+      q.cancel = &flag;
+      const ApiResponse res = r.handler(q);
+      EXPECT_EQ(res.status, 503) << body << ": " << res.body;
+      EXPECT_NE(res.body.find("\"cancelled\""), std::string::npos) << res.body;
+      q.cancel = nullptr;  // the same request without a flag runs
+      EXPECT_EQ(r.handler(q).status, 200) << body;
+    }
+  }
+  ASSERT_EQ(found, 1);
+}
+
 }  // namespace
 }  // namespace quadlab

@@ -1,0 +1,203 @@
+// Abandoned batch runs (issue 12, item 4, docs/security.md): a batch run whose client went away
+// is cancelled and its slot is free at once; a half-closed client still gets its answer; SIGTERM
+// cancels running batches and the real binary exits within 2 s.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "http_server.hpp"
+#include "net_support.hpp"
+#include "temp_dir.hpp"
+
+extern char** environ;
+
+namespace quadlab {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using testnet::Connect;
+using testnet::Exchange;
+using testnet::RawResponse;
+using testnet::SendAll;
+
+double Since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string Post(int port, const std::string& target, const std::string& body) {
+  return "POST " + target + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
+         "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
+         "\r\n\r\n" + body;
+}
+
+// Long runs: many seconds each even on an idle machine (the budget's limits).
+constexpr const char* kLongSweep = R"({"duration":20,"sweep":{"seeds":2000}})";  // 4e7 steps
+constexpr const char* kLongRun =  // 2.4e6 steps on one thread, twice with the counterfactual twin
+    R"({"duration":60,"dt":0.0001,"sample_period":0.01,"controllers":["pid-adrc","smc","ladrc","pid"],)"
+    R"("disturbances":[{"kind":"step","channel":"roll","magnitude":0.1,"start":1}]})";
+constexpr const char* kTiny = R"({"duration":0.5})";
+
+/// Seconds until a tiny batch run is answered 200 (not 503: every slot busy), polling every
+/// 50 ms; a large number if it never is within `limit` seconds.
+double SecondsUntilASlotIsFree(int port, double limit) {
+  const auto t0 = Clock::now();
+  while (Since(t0) < limit) {
+    const RawResponse r = Exchange(port, Post(port, "/api/simulate", kTiny), 10000);
+    if (r.status == 200) return Since(t0);
+    EXPECT_EQ(r.status, 503) << r.body;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return 1e9;
+}
+
+class BatchCancel : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ServerOptions opt;
+    opt.port = 0;
+    opt.max_streams = 4;
+    opt.threads = 16;
+    opt.max_concurrent_batches = 1;
+    opt.batch_commit_ms = 200;  // the padded answer even for a run of a second
+    server_ = std::make_unique<HttpServer>(opt);
+    std::string err;
+    ASSERT_TRUE(server_->Start(&err)) << err;
+  }
+  int Port() const { return server_->port(); }
+  std::unique_ptr<HttpServer> server_;
+};
+
+// The issue: after sweeps whose clients disconnected at 1.5 s, the batch slots stayed busy
+// (503) for at least 36 s. Now a new batch gets the slot within ~1 s of the disconnect: the
+// padding write fails, the run is cancelled, the core stops within a few thousand steps.
+TEST_F(BatchCancel, ADisconnectedSweepFreesItsSlotAtOnce) {
+  // (The single run's cancellation is checked through the handler in
+  // SimulateCancel.SetFlagCancelsSweepsAndSingleRuns and at shutdown below.)
+  for (const char* body : {kLongSweep}) {
+    SCOPED_TRACE(body);
+    const int fd = Connect(Port());
+    ASSERT_GE(fd, 0);
+    ASSERT_TRUE(SendAll(fd, Post(Port(), "/api/simulate", body)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    // The slot is taken (the run is long)...
+    const RawResponse busy = Exchange(Port(), Post(Port(), "/api/simulate", kTiny));
+    ASSERT_EQ(busy.status, 503) << busy.body;
+    ::close(fd);  // ... and its client goes away (a normal close: only a FIN)
+    const double s = SecondsUntilASlotIsFree(Port(), 15);
+    std::printf("[ cancel  ] slot free %.2f s after the client closed\n", s);
+    EXPECT_LT(s, 2.0) << "the abandoned run kept its slot";
+  }
+}
+
+// Item 6 with item 4: a client that sent its whole request and shut its sending side (FIN)
+// still wants the answer: the run is not cancelled on EOF, the padded answer is valid JSON.
+TEST_F(BatchCancel, AHalfClosedClientGetsItsWholePaddedAnswer) {
+  const int fd = Connect(Port());
+  ASSERT_GE(fd, 0);
+  const std::string body = R"({"duration":10,"sweep":{"seeds":240}})";  // >> 1 s of work
+  ASSERT_TRUE(SendAll(fd, Post(Port(), "/api/simulate", body)));
+  ::shutdown(fd, SHUT_WR);
+  const std::string raw = testnet::ReadUntil(fd, 120000, [](const std::string& b) {
+    return b.size() >= 5 && b.compare(b.size() - 5, 5, "0\r\n\r\n") == 0;
+  });
+  ::close(fd);
+  RawResponse r = testnet::ParseResponse(raw);
+  ASSERT_EQ(r.status, 200) << raw.substr(0, 300);
+  EXPECT_EQ(r.headers["transfer-encoding"], "chunked") << "the run was short: no padding tested";
+  ASSERT_FALSE(r.body.empty());
+  EXPECT_EQ(r.body.front(), ' ');  // the padding
+  const Json j = Json::parse(r.body, nullptr, false);
+  ASSERT_FALSE(j.is_discarded()) << r.body.substr(0, 200);
+  EXPECT_EQ(j["members"].size(), 240u);
+}
+
+// --- SIGTERM, against the binary ---------------------------------------------------------------
+
+struct Child {
+  pid_t pid{-1};
+  int port{-1};
+};
+
+Child SpawnServe(const std::string& data) {
+  int out[2];
+  if (::pipe(out) != 0) return {};
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_adddup2(&fa, out[1], 1);
+  posix_spawn_file_actions_addclose(&fa, out[0]);
+  std::vector<std::string> args = {QUADLAB_BINARY, "serve", "--port", "0", "--data", data};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  Child c;
+  if (posix_spawn(&c.pid, QUADLAB_BINARY, &fa, nullptr, argv.data(), environ) != 0) c.pid = -1;
+  posix_spawn_file_actions_destroy(&fa);
+  ::close(out[1]);
+  std::string banner;  // a pipe: read(), not recv()
+  const auto t0 = Clock::now();
+  char ch;
+  while (Since(t0) < 10 && banner.find('\n') == std::string::npos && ::read(out[0], &ch, 1) == 1)
+    banner += ch;
+  ::close(out[0]);
+  const auto at = banner.find("http://127.0.0.1:");
+  if (at != std::string::npos) c.port = std::atoi(banner.c_str() + at + 17);
+  return c;
+}
+
+int WaitExit(pid_t pid, double seconds) {
+  const auto t0 = Clock::now();
+  while (Since(t0) < seconds) {
+    int st = 0;
+    if (::waitpid(pid, &st, WNOHANG) == pid) return st;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return -1;
+}
+
+// The issue: SIGTERM waited for a running batch (11 s; over 60 s for a dt = 1e-4 sweep). Both
+// slots busy, one with a JSON sweep (padded) and one with a CSV run (never padded: only the
+// shutdown's cancel stops it), clients still connected: the server exits within 2 s.
+TEST(BatchShutdown, SigtermCancelsRunningBatchesAndExitsWithinTwoSeconds) {
+  if (testnet::kSanitized) GTEST_SKIP() << "timing target: Release only";
+  testing_support::TempDir data("quadlab_batch_sigterm");
+  Child srv = SpawnServe(data.path());
+  ASSERT_GT(srv.pid, 0);
+  if (srv.port <= 0) {
+    ::kill(srv.pid, SIGKILL);
+    ::waitpid(srv.pid, nullptr, 0);
+  }
+  ASSERT_GT(srv.port, 0) << "no banner from quadlab serve";
+  const int a = Connect(srv.port), b = Connect(srv.port);
+  ASSERT_GE(a, 0);
+  ASSERT_GE(b, 0);
+  SendAll(a, Post(srv.port, "/api/simulate", kLongSweep));
+  SendAll(b, Post(srv.port, "/api/simulate?format=csv", kLongRun));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const RawResponse busy = Exchange(srv.port, Post(srv.port, "/api/simulate", kTiny));
+  EXPECT_EQ(busy.status, 503) << "both batch slots should be busy: " << busy.body;
+
+  const auto t0 = Clock::now();
+  ASSERT_EQ(::kill(srv.pid, SIGTERM), 0);
+  const int st = WaitExit(srv.pid, 30);
+  const double exit_s = Since(t0);
+  std::printf("[ cancel  ] SIGTERM to exit with two batches running: %.3f s\n", exit_s);
+  ::close(a);
+  ::close(b);
+  if (st == -1) {
+    ::kill(srv.pid, SIGKILL);
+    ::waitpid(srv.pid, nullptr, 0);
+  }
+  ASSERT_NE(st, -1) << "quadlab serve did not exit within 30 s of SIGTERM";
+  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+  EXPECT_LT(exit_s, 2.0);
+}
+
+}  // namespace
+}  // namespace quadlab
