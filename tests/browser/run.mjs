@@ -527,9 +527,19 @@ if (args.screenshot) {
     await page.selectOption('#sel-window', '30');
     const at = Number(args['screenshot-at'] || 16);
     await until(`t >= ${at} s`, () => q((t) => window.quadlab.lastFrame?.t >= t, at), (at + 30) * 1000, 200);
-    // Wait for the history back-fill to reach the start of the run (best effort).
-    await until('the back-fill', () => q(() => { const b = window.quadlab.plots.buffers[0]; return b && b.data.t[b.start] < 1; }), 40000, 250).catch(() => {});
+    // Paused there, so that the picture shows t = at s however long the back-fill takes on a
+    // loaded machine (it once showed t = 61 s).
+    await api(port, 'POST', `/api/sessions/${SESSION}/control`, { action: 'pause' });
+    await until('the back-fill', () => q(() => {
+      const b = window.quadlab.plots.buffers[0];
+      return b && b.length > 0 && b.column('t', b.start)[0] < 1;
+    }), 40000, 250).catch(() => console.log('screenshot: the back-fill did not reach t < 1 s'));
+    await q(() => window.quadlab.plots.render());
+    await sleep(500);
     await page.screenshot({ path: path.resolve(args.screenshot) });
+    const t = await q(() => window.quadlab.lastFrame?.t);
+    console.log(`screenshot at t = ${t?.toFixed(2)} s`);
+    await api(port, 'POST', `/api/sessions/${SESSION}/control`, { action: 'resume' });
   });
 }
 

@@ -509,6 +509,23 @@ await check('6b metrics: after a disturbance "settle s" is counted from its onse
   } finally { await close(); }
 });
 
+await check('6c metrics: pausing keeps the metrics table (a status event carries no metrics)', async () => {
+  const s = await session('ux-pause', { scenario: 'paper-4.1' });
+  const { q, close } = await openPage(s);
+  try {
+    const iaeCell = () => q(() => {
+      const row = [...document.querySelectorAll('#metrics tbody tr')].find((tr) => tr.querySelector('th')?.textContent === 'IAE');
+      return row ? row.cells[1].textContent : '';
+    });
+    await until('an IAE value', async () => /\d/.test(await iaeCell()), 10000);
+    await api(port, 'POST', `/api/sessions/${s}/control`, { action: 'pause' });
+    await until('paused on the page', () => q(() => document.getElementById('ro-status').textContent.startsWith('paused')), 5000);
+    await sleep(500);
+    const txt = await iaeCell();
+    assert(/\d/.test(txt), `IAE cell reads "${txt}" after the pause`);
+  } finally { await close(); }
+});
+
 await check('5 offline and restart: the header says offline, a gain edit says the write failed, a restart is reported, no back-fill error', async () => {
   // The default session with two vehicles, so the restarted server's (one vehicle) differs.
   await api(port, 'POST', '/api/sessions/default/control', { action: 'load', scenario: 'paper-4.1', controllers: ['pid-adrc', 'smc'] });

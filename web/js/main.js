@@ -268,7 +268,13 @@ const stream = new Stream(api.eventsUrl(), {
   onState: setConn,
   onFrame,
   onParams: (d) => { params.onEvent(d); workbench.onParams(); },
-  onStatus: (d) => { if (d && d.status && lastFrame) updateReadouts({ ...lastFrame, ...d }); },
+  // A status event's vehicles carry controller and failure, not metrics: merged into the last
+  // frame's vehicles (a paused session sends no new frame, so replacing them blanked the table).
+  onStatus: (d) => {
+    if (!d || !d.status || !lastFrame) return;
+    const vehicles = (lastFrame.vehicles || []).map((v, i) => ({ ...v, ...(d.vehicles?.[i] || {}) }));
+    updateReadouts({ ...lastFrame, ...d, vehicles });
+  },
   onError: () => { checkAccess(); },
   onOpen: async (again) => {
     if (!again) await firstView();  // before any read: a read counts as use
