@@ -393,9 +393,15 @@ await check('8 first view: an untouched, unwatched default session restarts at t
   } finally { await a.close(); watch.abort(); }
   await sleep(Number(10500));  // page a's reads no longer count as use (Session::kReadKeepsInUse)
   const t1 = await tOf();
+  const w0 = Date.now();
   const b = await openPage('default');
   try {
-    await until('the session restarted from t = 0', async () => (await tOf()) < Math.min(5, t1 - 5), 4000);
+    // Restarted: sim time went back below t1, and is no more than the wall time since the page
+    // opened (time scale 1), however long a loaded machine took to bring the page live.
+    await until('the session restarted from t = 0', async () => {
+      const t = await tOf();
+      return t < t1 && t <= (Date.now() - w0) / 1000 + 1;
+    }, 10000);
     const info = (await api(port, 'GET', '/api/sessions')).find((x) => x.id === 'default');
     assert(info.touched === false, `a first-view restart counts as a change: ${JSON.stringify(info)}`);
     // A second page while the first watches: no reset.
