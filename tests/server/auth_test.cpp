@@ -119,6 +119,7 @@ TEST(AuthUnit, TokenEqualsComparesEveryByte) {
   EXPECT_FALSE(TokenEquals("", "0123456789abcdef"));
   EXPECT_FALSE(TokenEquals("0123456789abcdef", ""));
   EXPECT_FALSE(TokenEquals(std::string("abc\0def", 7), "abc"));  // a NUL ends nothing
+  EXPECT_FALSE(TokenEquals("abc", std::string("abc\0", 4)));  // the length counts, not only bytes
   EXPECT_TRUE(TokenEquals("", ""));
   // Every byte of the longer string is visited, wherever the first difference is: the work
   // done does not tell an attacker how long a prefix was right.
@@ -189,8 +190,9 @@ TEST(AuthUnit, EveryWriteRouteNeedsTheOperator) {
       EXPECT_EQ(r.role, Role::kOperator) << r.method << " " << r.path;
       ++writes;
     }
-    if (r.method == "GET" && r.operation_id != "dashboard" && r.operation_id != "health")
+    if (r.method == "GET" && r.operation_id != "dashboard" && r.operation_id != "health") {
       EXPECT_EQ(r.role, Role::kViewer) << r.method << " " << r.path;
+    }
   }
   EXPECT_GE(writes, 12u);
   EXPECT_EQ(RequiredRole("someRouteAddedLater"), Role::kOperator);  // safe default
