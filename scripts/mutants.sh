@@ -3,7 +3,7 @@
 # scratch copy of the tree, rebuilds incrementally in build-mutants/, runs the tests that guard
 # it, restores. Fails unless every mutation is killed.
 #   scripts/mutants.sh            all mutations (about 20 min on 2 cores)
-#   scripts/mutants.sh --ci       the CI subset (scripts/test.sh runs it)
+#   scripts/mutants.sh --ci       the CI subset (not in scripts/test.sh: see docs/testing.md)
 #   scripts/mutants.sh --list | --check | --only id1,id2
 set -euo pipefail
 exec python3 "$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/mutants.py" "$@"

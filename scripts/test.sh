@@ -16,9 +16,9 @@ ctest --test-dir build --output-on-failure --timeout 600 || status=1
 
 if [[ "${QUADLAB_TEST_FAST:-0}" != 1 ]]; then
   # Every mutation of scripts/mutants.py must still apply (seconds, no build). The CI subset
-  # (scripts/mutants.sh --ci --in-place build: mutated in place, rebuilt incrementally in
-  # build/) joins here once its time on 2 cores is measured (docs/testing.md); the full list:
-  # scripts/mutants.sh.
+  # (scripts/mutants.sh --ci) is not run here: 508 s measured on the 2-core machine would take
+  # this script past its 20-minute budget (docs/testing.md); run it, or scripts/mutants.sh,
+  # before landing a change to guarded code.
   echo "== mutation check: every mutation still applies"
   scripts/mutants.sh --check || status=1
 
