@@ -29,6 +29,11 @@ if(QUADLAB_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
+if(QUADLAB_SANITIZE OR QUADLAB_TSAN)
+  # server/openapi.cpp is one large nlohmann::json literal and no logic: instrumented at -O2,
+  # GCC 12 spent over 15 min on it alone (2026-12-20, 2 cores). -O0 keeps it seconds.
+  set_source_files_properties(server/openapi.cpp PROPERTIES COMPILE_OPTIONS "-O0")
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
