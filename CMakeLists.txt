@@ -14,9 +14,26 @@ option(QUADLAB_TSAN "Build with ThreadSanitizer" OFF)
 option(QUADLAB_BENCH "Build the Google Benchmark benchmarks" ON)
 option(QUADLAB_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
+option(QUADLAB_UNITY "Unity build: 8 sources per translation unit (a clean build in about half the time; off for quick edits of one file)" ON)
+if(QUADLAB_UNITY)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+endif()
+
 add_compile_options(-Wall -Wextra)
+# AddressSanitizer + UndefinedBehaviorSanitizer instrument the code under test: quadlab_core,
+# quadlab_server, the quadlab binary and the C baseline (quadlab_sanitize below). The test code
+# links the runtime but is not instrumented: GCC 12 spent 100 s on one server test file with
+# both sanitizers at -O1 (23 s without; 2 cores, measured), and the checks belong on the code
+# the tests drive. UBSan's null, alignment and vptr checks are off: they doubled the compile
+# time of the library sources (server/codec.cpp 95 s -> 59 s), a null dereference is still
+# reported by ASan as a SEGV with its stack, x86-64 has no alignment traps, and nothing here
+# relies on dynamic_cast across hierarchies. The checks that matter for a simulator stay:
+# signed overflow, shifts, bounds, division by zero, bool/enum loads, unreachable, return.
+set(QUADLAB_SANITIZE_FLAGS "")
 if(QUADLAB_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  set(QUADLAB_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize=null,alignment,vptr
+                             -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   # GCC 12's -Wmaybe-uninitialized fires inside libstdc++'s <regex> (std::function in
   # _NFA::_M_insert_repeat) once ASan instruments it: a known false positive of the sanitizer
   # build only. The Release build keeps the warning.
@@ -25,15 +42,21 @@ if(QUADLAB_SANITIZE)
   endif()
   add_link_options(-fsanitize=address,undefined)
 endif()
+function(quadlab_sanitize target)
+  target_compile_options(${target} PRIVATE ${QUADLAB_SANITIZE_FLAGS})
+endfunction()
+# ThreadSanitizer instruments everything, the tests included: a race is between two accesses,
+# and an uninstrumented one (a test's atomic flag) would hide the synchronisation it carries.
 if(QUADLAB_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
-if(QUADLAB_SANITIZE OR QUADLAB_TSAN)
-  # server/openapi.cpp is one large nlohmann::json literal and no logic: instrumented at -O2,
-  # GCC 12 spent over 15 min on it alone (2026-12-20, 2 cores). -O0 keeps it seconds.
-  set_source_files_properties(server/openapi.cpp PROPERTIES COMPILE_OPTIONS "-O0")
-endif()
+# server/openapi.cpp is one large nlohmann::json literal and no logic, built once per request
+# when the document is asked for: GCC 12 spent 94 s on it at -O3 and over 15 min instrumented at -O2
+# (2 cores, measured). -O0 keeps it seconds; it stays out of the unity batches, whose other
+# sources keep the build's optimisation.
+set_source_files_properties(server/openapi.cpp PROPERTIES COMPILE_OPTIONS "-O0"
+                                                          SKIP_UNITY_BUILD_INCLUSION ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
@@ -51,6 +74,7 @@ file(GLOB QUADLAB_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 add_library(quadlab_core STATIC ${QUADLAB_CORE_SOURCES})
 target_include_directories(quadlab_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(quadlab_core PUBLIC Eigen3::Eigen)
+quadlab_sanitize(quadlab_core)
 
 # The hand-written C baseline of the PID/ADRC step (issue 6): plain C, -O2, no quadlab code.
 # Used by the benchmarks and by the baseline-equivalence tests in core_tests, which must run
@@ -60,6 +84,7 @@ target_include_directories(quadlab_baseline_c PUBLIC ${CMAKE_SOURCE_DIR}/bench)
 target_compile_options(quadlab_baseline_c PRIVATE -O2)
 set_target_properties(quadlab_baseline_c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
 target_link_libraries(quadlab_baseline_c PUBLIC m)
+quadlab_sanitize(quadlab_baseline_c)
 
 # --- server, JSON codec, CLI -------------------------------------------------
 file(GLOB QUADLAB_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.cpp
@@ -72,9 +97,11 @@ target_compile_definitions(quadlab_server PUBLIC QUADLAB_VERSION="${PROJECT_VERS
                                                  QUADLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(quadlab_server PUBLIC quadlab_core nlohmann_json::nlohmann_json
                                             httplib::httplib Threads::Threads SQLite::SQLite3)
+quadlab_sanitize(quadlab_server)
 
 add_executable(quadlab server/main.cpp)
 target_link_libraries(quadlab PRIVATE quadlab_server)
+quadlab_sanitize(quadlab)
 set_target_properties(quadlab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # --- tests -------------------------------------------------------------------

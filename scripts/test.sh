@@ -22,23 +22,27 @@ if [[ "${QUADLAB_TEST_FAST:-0}" != 1 ]]; then
   echo "== mutation check: every mutation still applies"
   scripts/mutants.sh --check || status=1
 
+  # The checking builds at -O1 -g1 (line tables only), asserts on: ASan's recommended level, and
+  # at -O2 -g GCC 12 took over 25 min for the ASan build alone on 2 cores (docs/testing.md has
+  # the measured stage times).
+  SAN_OPT="-O1 -g1"
   echo "== AddressSanitizer + UndefinedBehaviorSanitizer: core and server tests"
-  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADLAB_SANITIZE=ON \
-        -DQUADLAB_BENCH=OFF >/dev/null
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$SAN_OPT" \
+        "-DCMAKE_C_FLAGS_RELWITHDEBINFO=$SAN_OPT" -DQUADLAB_SANITIZE=ON -DQUADLAB_BENCH=OFF >/dev/null
   cmake --build build-asan -j2 --target core_tests server_tests
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --test-dir build-asan -L '^(core|server)$' --output-on-failure --timeout 600 || status=1
 
   echo "== ThreadSanitizer: server tests"
-  cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADLAB_TSAN=ON \
-        -DQUADLAB_BENCH=OFF >/dev/null
+  cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$SAN_OPT" \
+        "-DCMAKE_C_FLAGS_RELWITHDEBINFO=$SAN_OPT" -DQUADLAB_TSAN=ON -DQUADLAB_BENCH=OFF >/dev/null
   cmake --build build-tsan -j2 --target server_tests
   TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$ROOT/tests/tsan.supp" \
     ctest --test-dir build-tsan -L '^server$' --output-on-failure --timeout 900 || status=1
 
   echo "== libFuzzer: request decoders, 30 s"
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-        -DQUADLAB_FUZZ=ON -DQUADLAB_BENCH=OFF >/dev/null
+        "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$SAN_OPT" -DQUADLAB_FUZZ=ON -DQUADLAB_BENCH=OFF >/dev/null
   cmake --build build-fuzz -j2 --target decode_fuzz
   ctest --test-dir build-fuzz -L '^fuzz$' --output-on-failure || status=1
 fi

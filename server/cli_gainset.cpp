@@ -15,7 +15,7 @@ namespace quadlab {
 
 namespace {
 
-constexpr const char* kHelp =
+constexpr const char* kGainSetHelp =
     R"(usage: quadlab gainset COMMAND [options]
 
 The saved gain sets of a data folder (DIR/quadlab.db), as JSON of the API's schema
@@ -65,7 +65,7 @@ int Main(const std::vector<std::string>& args) {
   if (args.empty()) throw Exit{2, "a command is needed (list, show, export, import, delete)"};
   const std::string cmd = args[0];
   if (cmd == "--help" || cmd == "-h" || cmd == "help") {
-    std::fputs(kHelp, stdout);
+    std::fputs(kGainSetHelp, stdout);
     return 0;
   }
   std::string data, out, name_opt;
@@ -87,7 +87,7 @@ int Main(const std::vector<std::string>& args) {
     } else if (a == "--replace") {
       replace = true;
     } else if (a == "--help" || a == "-h") {
-      std::fputs(kHelp, stdout);
+      std::fputs(kGainSetHelp, stdout);
       return 0;
     } else if (!a.empty() && a[0] == '-') {
       throw Exit{2, "unknown option '" + a + "' (see --help)"};

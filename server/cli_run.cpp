@@ -28,7 +28,7 @@ struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-constexpr const char* kHelp =
+constexpr const char* kRunHelp =
     R"(usage: quadlab run [options]
 
 Runs a scenario headless, faster than real time, and prints a metrics table.
@@ -170,7 +170,7 @@ int Run(const std::vector<std::string>& args) {
       return args[++i];
     };
     if (a == "--help" || a == "-h") {
-      std::fputs(kHelp, stdout);
+      std::fputs(kRunHelp, stdout);
       return 0;
     } else if (a == "--list") {
       PrintList();

@@ -330,8 +330,36 @@ FrontServer::~FrontServer() {
   if (wake_fd_ >= 0) ::close(wake_fd_);
 }
 
+namespace {
+// The worker pool as httplib's listen thread owns it: it calls shutdown() and deletes the
+// queue when listen() returns. The reader thread enqueues from its own thread, and is joined
+// by the thread that calls Shutdown(), not by the listen thread, so nothing TSan can see
+// ordered the reader's last enqueue (a notify on the pool's condition variable) before the
+// pool's destruction (reported in CI, 2026-12-19). shutdown() takes the front's queue mutex
+// and clears its pointer first: every enqueue happens before it, none after.
+class FrontQueue final : public httplib::TaskQueue {
+ public:
+  FrontQueue(std::size_t threads, std::mutex& m, httplib::TaskQueue*& slot)
+      : pool_(threads), m_(m), slot_(slot) {}
+  void enqueue(std::function<void()> fn) override { pool_.enqueue(std::move(fn)); }
+  void shutdown() override {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      slot_ = nullptr;
+    }
+    pool_.shutdown();
+  }
+
+ private:
+  httplib::ThreadPool pool_;
+  std::mutex& m_;
+  httplib::TaskQueue*& slot_;
+};
+}  // namespace
+
 httplib::TaskQueue* FrontServer::MakeQueue(std::size_t threads) {
-  auto* q = new httplib::ThreadPool(threads);
+  auto* q = new FrontQueue(threads, queue_mu_, queue_);
+  std::lock_guard<std::mutex> lock(queue_mu_);
   queue_ = q;
   return q;
 }
@@ -423,6 +451,12 @@ void FrontServer::Reject(std::unique_ptr<Conn> c, int status, const std::string&
 }
 
 void FrontServer::Dispatch(std::unique_ptr<Conn> c) {
+  std::unique_lock<std::mutex> lock(queue_mu_);
+  if (!queue_) {  // the listen thread has shut the pool down
+    lock.unlock();
+    Close(std::move(c));
+    return;
+  }
   Conn* raw = c.release();
   queue_->enqueue([this, raw] { Serve(std::unique_ptr<Conn>(raw)); });
 }

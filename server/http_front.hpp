@@ -78,7 +78,8 @@ class FrontServer : public httplib::Server {
 
   const FrontLimits lim_;
   const ErrorBody error_body_;
-  httplib::TaskQueue* queue_{nullptr};
+  std::mutex queue_mu_;                 // guards queue_ (MakeQueue, Dispatch, its shutdown)
+  httplib::TaskQueue* queue_{nullptr};  // the worker pool; null once the listen thread shut it
   std::atomic<bool> stopping_{false};
 
   mutable std::mutex mu_;  // guards open_, incoming_

@@ -4,10 +4,6 @@
 
 namespace quadlab {
 
-namespace {
-inline double Sign(double x) { return (x > 0) - (x < 0); }
-}  // namespace
-
 // Eq. 7.
 double Fal(double e, double alpha, double delta) {
   const double ae = std::fabs(e);

@@ -6,6 +6,9 @@
 
 namespace quadlab {
 
+/// sgn(x): -1, 0 or +1 (fhan in the TD, and the sliding-mode switch of Eq. 16).
+inline double Sign(double x) { return (x > 0) - (x < 0); }
+
 /// Eq. 7: fal(e, alpha, delta) = e / delta^(1-alpha) for |e| <= delta, |e|^alpha sign(e)
 /// beyond. Continuous at |e| = delta. delta <= 0 degenerates to |e|^alpha sign(e) (guarded: no
 /// division by zero).

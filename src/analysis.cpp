@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "controller_state.hpp"
+#include "format.hpp"
 
 namespace quadlab {
 
@@ -24,12 +25,6 @@ constexpr int kOutputs = 12;  // 6 positions/angles + 6 break-point signals
 constexpr const char* kPlantNames[kPlantStates] = {"x",    "y",     "z",   "vx", "vy", "vz",
                                                    "roll", "pitch", "yaw", "p",  "q",  "r"};
 constexpr const char* kAxis[kAnalysisAxes] = {"x", "y", "z", "roll", "pitch", "yaw"};
-
-std::string Fmt(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.4g", v);
-  return buf;
-}
 
 void ToVector(const State& s, double* v) {
   const double a[kPlantStates] = {s.x,    s.y,     s.z,   s.vx, s.vy, s.vz,
@@ -317,7 +312,7 @@ OperatingPoint FindOperatingPoint(const Params& p, ControllerKind k, double h,
         "no_equilibrium",
         "no hover equilibrium at the reference for " + std::string(ControllerId(k)) + ": after " +
             std::to_string(it) + " Newton steps the state '" + names[worst] + "' still moves by " +
-            Fmt(std::fabs(r.allFinite() ? r[worst] : res)) +
+            FormatG(std::fabs(r.allFinite() ? r[worst] : res), 4) +
             " per step (an integrator at its clamp cannot hold the load, or the loop has no "
             "fixed point there); give an operating point");
   }
@@ -598,7 +593,7 @@ AnalysisResult Analyze(const Params& p, ControllerKind k, double h, const Operat
   const double w_max = std::min(opt.w_max, 0.999 * nyquist);
   if (opt.w_min >= w_max)
     throw AnalysisError("bad_grid",
-                        "w_min must be below min(w_max, pi/h = " + Fmt(nyquist) + " rad/s)");
+                        "w_min must be below min(w_max, pi/h = " + FormatG(nyquist, 4) + " rad/s)");
   const std::vector<double> w = LogGrid(opt.w_min, w_max, opt.points);
   AnalysisResult r;
   r.kind = k;
@@ -610,7 +605,7 @@ AnalysisResult Analyze(const Params& p, ControllerKind k, double h, const Operat
     r.spectral_radius = std::max(r.spectral_radius, std::abs(pi.z));
   r.stable = r.spectral_radius < 1;
   if (w_max < opt.w_max)
-    r.notes.push_back("w_max capped at 0.999 pi/h = " + Fmt(w_max) + " rad/s (Nyquist)");
+    r.notes.push_back("w_max capped at 0.999 pi/h = " + FormatG(w_max, 4) + " rad/s (Nyquist)");
   // One pass over the grid for every requested loop and disturbance channel.
   std::vector<int> inputs;
   std::vector<int> loop_axes;
@@ -648,8 +643,8 @@ AnalysisResult Analyze(const Params& p, ControllerKind k, double h, const Operat
   for (const auto& z : r.linear_zone)
     if (!z.inside) r.local_approximation = true;
   if (!r.op.equilibrium)
-    r.notes.push_back("the operating point is not an equilibrium (residual " + Fmt(r.op.residual) +
-                      "): local approximation");
+    r.notes.push_back("the operating point is not an equilibrium (residual " +
+                      FormatG(r.op.residual, 4) + "): local approximation");
   return r;
 }
 

@@ -3,11 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "adrc.hpp"
+
 namespace quadlab {
 
 namespace {
 
-inline double Sign(double x) { return (x > 0) - (x < 0); }
 // sgn(S), or sat(S / w) with a boundary layer of width w > 0.
 inline double Switch(double s, double w) { return w > 0 ? std::clamp(s / w, -1.0, 1.0) : Sign(s); }
 inline double Finite(double v) { return std::isfinite(v) ? v : 0.0; }

@@ -6,6 +6,8 @@
 #include <numbers>
 #include <string>
 
+#include "format.hpp"
+
 namespace quadlab {
 
 namespace {
@@ -21,11 +23,6 @@ std::uint64_t Mix(std::uint64_t z) {
 }
 double Uniform01(std::uint64_t bits) {  // (0, 1], never 0 so log() is safe
   return (static_cast<double>(bits >> 11) + 1.0) * 0x1.0p-53;
-}
-std::string Fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
 }
 }  // namespace
 
@@ -49,23 +46,24 @@ std::string ValidateDisturbance(const DisturbanceSpec& s, std::string* field,
     return msg;
   };
   if (!std::isfinite(s.magnitude) || std::fabs(s.magnitude) > lim.max_magnitude)
-    return bad("magnitude", "magnitude must be finite, within +-" + Fmt(lim.max_magnitude));
+    return bad("magnitude", "magnitude must be finite, within +-" + FormatG(lim.max_magnitude));
   if ((s.kind == DisturbanceKind::kNoise || s.kind == DisturbanceKind::kDryden) && s.magnitude < 0)
     return bad("magnitude", "magnitude (standard deviation) must be >= 0");
   if (!std::isfinite(s.start) || s.start < 0 || s.start > lim.max_start)
-    return bad("start", "start must be in [0, " + Fmt(lim.max_start) + "] s");
+    return bad("start", "start must be in [0, " + FormatG(lim.max_start) + "] s");
   if (std::isnan(s.duration) || s.duration <= 0)
     return bad("duration", "duration must be > 0 s (or null for until cleared)");
   if (s.kind == DisturbanceKind::kGust && !std::isfinite(s.duration))
     return bad("duration", "a gust needs a finite duration (its length)");
   if (!std::isfinite(s.frequency) || s.frequency < 0 || s.frequency > lim.max_frequency)
-    return bad("frequency", "frequency must be in [0, " + Fmt(lim.max_frequency) + "] Hz");
+    return bad("frequency", "frequency must be in [0, " + FormatG(lim.max_frequency) + "] Hz");
   if (!std::isfinite(s.sample_time) || s.sample_time < lim.min_sample_time ||
       s.sample_time > lim.max_sample_time)
-    return bad("sample_time", "sample_time must be in [" + Fmt(lim.min_sample_time) + ", " +
-                                  Fmt(lim.max_sample_time) + "] s");
+    return bad("sample_time", "sample_time must be in [" + FormatG(lim.min_sample_time) + ", " +
+                                  FormatG(lim.max_sample_time) + "] s");
   if (!std::isfinite(s.tau) || s.tau < lim.min_tau || s.tau > lim.max_tau)
-    return bad("tau", "tau must be in [" + Fmt(lim.min_tau) + ", " + Fmt(lim.max_tau) + "] s");
+    return bad("tau",
+               "tau must be in [" + FormatG(lim.min_tau) + ", " + FormatG(lim.max_tau) + "] s");
   return {};
 }
 

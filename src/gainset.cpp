@@ -5,6 +5,8 @@
 #include <map>
 #include <set>
 
+#include "format.hpp"
+
 namespace quadlab {
 
 namespace {
@@ -15,12 +17,6 @@ constexpr std::string_view kRestart = "restart:";
 
 bool StartsWith(std::string_view s, std::string_view p) {
   return s.size() >= p.size() && s.compare(0, p.size(), p) == 0;
-}
-
-std::string Fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
 }
 
 bool InRange(const ParamInfo& info, double v) {
@@ -127,9 +123,9 @@ ResolvedGains ResolveStoredGains(const GainValues& stored) {
     } else if (!IsGainKey(k)) {
       r.warnings.push_back("'" + k + "' is not a controller gain; ignored");
     } else if (!InRange(*info, v)) {
-      r.warnings.push_back("'" + k + "' = " + Fmt(v) + " is outside today's range [" +
-                           Fmt(info->min) + ", " + Fmt(info->max) + "]; the default " +
-                           Fmt(info->def) + " is used");
+      r.warnings.push_back("'" + k + "' = " + FormatG(v) + " is outside today's range [" +
+                           FormatG(info->min) + ", " + FormatG(info->max) + "]; the default " +
+                           FormatG(info->def) + " is used");
     } else {
       m[k] = v;
     }

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <string>
 
+#include "format.hpp"
+
 namespace quadlab {
 
 namespace {
@@ -97,7 +99,7 @@ void AddAttPidAxis(std::vector<ParamInfo>& v) {
       QL_REF(att_pid[I].u_max));
 }
 
-std::vector<ParamInfo> Build() {
+std::vector<ParamInfo> BuildTable() {
   std::vector<ParamInfo> v;
   const std::string pl = "Plant";
   Add(v, "plant.m", pl, "mass m", "kg", 0.1, 20, 0.01, 2, "Vehicle mass.", QL_REF(plant.m));
@@ -249,16 +251,10 @@ std::vector<ParamInfo> Build() {
   return v;
 }
 
-std::string Fmt(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
 }  // namespace
 
 const std::vector<ParamInfo>& ParamTable() {
-  static const std::vector<ParamInfo> t = Build();
+  static const std::vector<ParamInfo> t = BuildTable();
   return t;
 }
 
@@ -280,8 +276,9 @@ std::vector<ParamError> ApplyParamPatch(Params& p,
     } else if (!std::isfinite(value)) {
       errors.push_back({key, "not_finite", key + " must be a finite number"});
     } else if (value < info->min || value > info->max) {
-      errors.push_back({key, "out_of_range",
-                        key + " must be in [" + Fmt(info->min) + ", " + Fmt(info->max) + "]"});
+      errors.push_back(
+          {key, "out_of_range",
+           key + " must be in [" + FormatG(info->min, 10) + ", " + FormatG(info->max, 10) + "]"});
     } else if (info->kind != ParamKind::kReal && value != std::floor(value)) {
       errors.push_back(
           {key, "not_integer",

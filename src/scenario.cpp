@@ -41,7 +41,7 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180;
 
-std::vector<Scenario> Build() {
+std::vector<Scenario> BuildPresets() {
   std::vector<Scenario> v;
   {
     Scenario s;
@@ -152,7 +152,7 @@ std::vector<Scenario> Build() {
 }  // namespace
 
 const std::vector<Scenario>& Scenarios() {
-  static const std::vector<Scenario> v = Build();
+  static const std::vector<Scenario> v = BuildPresets();
   return v;
 }
 

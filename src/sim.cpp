@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "format.hpp"
+
 namespace quadlab {
 
 namespace {
@@ -58,12 +60,6 @@ const Column kColumns[] = {
     QL_AXIS_COLS("yaw", 2),
 };
 
-std::string Fmt(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
 }  // namespace
 
 std::string_view VehicleStatusId(VehicleStatus s) {
@@ -115,7 +111,7 @@ Simulation::Simulation(const SimConfig& cfg, const Params& params)
   const double n = std::round(cfg.sample_period / cfg.dt);
   if (!(n >= 1 && n <= 1e6) || std::fabs(n * cfg.dt - cfg.sample_period) > 1e-9)
     throw std::invalid_argument("sample_period must be a positive integer multiple of dt (" +
-                                Fmt(cfg.dt) + " s)");
+                                FormatG(cfg.dt) + " s)");
   sample_every_ = static_cast<std::int64_t>(n);
   vehicles_.reserve(cfg.controllers.size());
   for (ControllerKind k : cfg.controllers) vehicles_.emplace_back(k);
@@ -239,8 +235,8 @@ void Simulation::Fail(std::size_t i, VehicleStatus st, double t, const std::stri
   v.failure.status = st;
   v.failure.t = t;
   v.failure.reason = "vehicle " + std::to_string(i) + " (" + std::string(ControllerId(v.kind)) +
-                     "): " + std::string(VehicleStatusId(st)) + ": " + what + " at t = " + Fmt(t) +
-                     " s";
+                     "): " + std::string(VehicleStatusId(st)) + ": " + what +
+                     " at t = " + FormatG(t) + " s";
   ++failed_;
   divergence_.clear();
   for (const Vehicle& w : vehicles_)
@@ -276,10 +272,10 @@ void Simulation::CheckFailures() {
     if (std::fabs(s.x - r.x) > fl.box || std::fabs(s.y - r.y) > fl.box ||
         std::fabs(s.z - r.z) > fl.box)
       Fail(i, VehicleStatus::kRunaway, t,
-           "left the box of +/- " + Fmt(fl.box) + " m around the reference");
+           "left the box of +/- " + FormatG(fl.box) + " m around the reference");
     else if (std::fabs(s.roll) > fl.tilt || std::fabs(s.pitch) > fl.tilt)
       Fail(i, VehicleStatus::kRunaway, t,
-           "roll or pitch beyond the limit of " + Fmt(fl.tilt) + " rad");
+           "roll or pitch beyond the limit of " + FormatG(fl.tilt) + " rad");
   }
 }
 

@@ -6,7 +6,7 @@
 namespace quadlab {
 
 namespace {
-constexpr const char* kAxis[] = {"roll", "pitch", "yaw"};
+constexpr const char* kAttitudeAxis[] = {"roll", "pitch", "yaw"};
 }
 
 std::vector<std::pair<std::string, double>> BandwidthPatch(ControllerKind k, int axis,
@@ -16,7 +16,7 @@ std::vector<std::pair<std::string, double>> BandwidthPatch(ControllerKind k, int
   for (double v : {wo, wc, b0})
     if (!(v > 0) || !std::isfinite(v))
       throw std::invalid_argument("wo, wc and b0 must be finite and > 0");
-  const std::string a = kAxis[axis];
+  const std::string a = kAttitudeAxis[axis];
   if (k == ControllerKind::kLadrc)
     return {{"ladrc." + a + ".wo", wo}, {"ladrc." + a + ".wc", wc}, {"ladrc." + a + ".b0", b0}};
   if (k != ControllerKind::kPidAdrc)

@@ -6,6 +6,11 @@ include(GoogleTest)
 file(GLOB CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
 add_executable(core_tests ${CORE_TEST_SOURCES})
 target_link_libraries(core_tests PRIVATE quadlab_core quadlab_baseline_c GTest::gtest_main)
+# Test code compiles at -O1: the code under test keeps the build's optimisation, and the test
+# bodies (large functions of gtest and nlohmann::json templates) built at -O3 cost twice as
+# much compile time for no gain (tests/server/bad_input_test.cpp: 45 s at -O3, 23 s at -O1).
+set(QUADLAB_TEST_OPT -O1)
+target_compile_options(core_tests PRIVATE ${QUADLAB_TEST_OPT})
 gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)
 
 # Server tests: tests/server/*.cpp, in-process server on a free port.
@@ -13,6 +18,7 @@ file(GLOB SERVER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serv
 if(SERVER_TEST_SOURCES)
   add_executable(server_tests ${SERVER_TEST_SOURCES})
   target_link_libraries(server_tests PRIVATE quadlab_server GTest::gtest_main)
+  target_compile_options(server_tests PRIVATE ${QUADLAB_TEST_OPT})
   # The slow-client test runs the real binary (SIGTERM through ServeMain).
   target_compile_definitions(server_tests PRIVATE QUADLAB_BINARY="$<TARGET_FILE:quadlab>")
   # The binary, for the tests that start `quadlab serve` as a process (exit codes, kill -9).
@@ -52,7 +58,7 @@ if(QUADLAB_FUZZ)
                              ${QUADLAB_CORE_SOURCES})
   target_include_directories(decode_fuzz PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/server)
   target_link_libraries(decode_fuzz PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
-  target_compile_options(decode_fuzz PRIVATE -fsanitize=fuzzer,address,undefined -g)
+  target_compile_options(decode_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(decode_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
   file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/corpus)
   add_test(NAME fuzz_decoders

@@ -6,7 +6,8 @@
 #include <cmath>
 #include <numbers>
 
-namespace quadlab {
+// quadlab::adrc_test: a unity build puts several test files in one translation unit.
+namespace quadlab::adrc_test {
 namespace {
 
 // ---------------------------------------------------------------- fal (Eq. 7)
@@ -300,4 +301,4 @@ TEST(LinearEsoTest, TracksConstantDisturbance) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::adrc_test

@@ -15,7 +15,8 @@
 #include "sim.hpp"
 #include "tuning.hpp"
 
-namespace quadlab {
+// quadlab::analysis_test: a unity build puts several test files in one translation unit.
+namespace quadlab::analysis_test {
 namespace {
 
 using cd = std::complex<double>;
@@ -551,4 +552,4 @@ TEST(AnalysisTest, SineIdentificationThroughTheNonlinearSimulationMatchesTheLine
   }
 }
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::analysis_test

@@ -9,6 +9,8 @@
 #include "baseline_c_params.hpp"
 #include "sim.hpp"
 
+// baseline_equivalence_test: a unity build puts several test files in one translation unit.
+namespace baseline_equivalence_test {
 namespace {
 
 using quadlab::ControllerKind;
@@ -89,3 +91,4 @@ TEST(BaselineEquivalence, CDefaultsAreTheCppDefaults) {
 }
 
 }  // namespace
+}  // namespace baseline_equivalence_test

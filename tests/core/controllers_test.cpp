@@ -8,7 +8,8 @@
 
 #include "test_support.hpp"
 
-namespace quadlab {
+// quadlab::controllers_test: a unity build puts several test files in one translation unit.
+namespace quadlab::controllers_test {
 namespace {
 
 using test::kDeg;
@@ -243,4 +244,4 @@ TEST(ControllerIdTest, IdsRoundTrip) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::controllers_test

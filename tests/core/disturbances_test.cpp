@@ -7,7 +7,8 @@
 #include <numbers>
 #include <vector>
 
-namespace quadlab {
+// quadlab::disturbances_test: a unity build puts several test files in one translation unit.
+namespace quadlab::disturbances_test {
 namespace {
 
 constexpr double kH = 0.001;
@@ -318,4 +319,4 @@ TEST(DisturbanceIdTest, KindsAndChannelsRoundTrip) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::disturbances_test

@@ -8,7 +8,8 @@
 
 #include "adrc.hpp"
 
-namespace quadlab {
+// quadlab::fastpath_test: a unity build puts several test files in one translation unit.
+namespace quadlab::fastpath_test {
 namespace {
 
 // Errors spanning the linear zone and far beyond, both signs, and exact zeros.
@@ -67,4 +68,4 @@ TEST(FastPath, EsoAndNlsefWithDivisorsMatchPlain) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::fastpath_test

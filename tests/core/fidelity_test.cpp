@@ -13,7 +13,8 @@
 #include "sweep.hpp"
 #include "test_support.hpp"
 
-namespace quadlab {
+// quadlab::fidelity_test: a unity build puts several test files in one translation unit.
+namespace quadlab::fidelity_test {
 namespace {
 
 using test::kDeg;
@@ -368,4 +369,4 @@ TEST(GroundTest, DescentStopsAtTheGroundAndReportsLanded) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::fidelity_test

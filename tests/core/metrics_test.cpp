@@ -7,7 +7,8 @@
 #include <functional>
 #include <numbers>
 
-namespace quadlab {
+// quadlab::metrics_test: a unity build puts several test files in one translation unit.
+namespace quadlab::metrics_test {
 namespace {
 
 constexpr double kH = 0.001;
@@ -213,4 +214,4 @@ TEST(MetricsTest, SecondOnsetRestartsPeakAndRecovery) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::metrics_test

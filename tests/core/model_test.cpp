@@ -6,7 +6,8 @@
 #include <cmath>
 #include <numbers>
 
-namespace quadlab {
+// quadlab::model_test: a unity build puts several test files in one translation unit.
+namespace quadlab::model_test {
 namespace {
 
 State Integrate(const PlantParams& pp, State s, const Input& u, const Disturbance& d, double h,
@@ -321,4 +322,4 @@ TEST(WrapPiTest, WrapsIntoHalfOpenInterval) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::model_test

@@ -7,7 +7,8 @@
 
 #include "sim.hpp"
 
-namespace quadlab {
+// quadlab::paper_claims_test: a unity build puts several test files in one translation unit.
+namespace quadlab::paper_claims_test {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180;
@@ -139,4 +140,4 @@ TEST(PaperClaims42, EsoEstimatesAndCompensatesTheTotalDisturbance) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::paper_claims_test

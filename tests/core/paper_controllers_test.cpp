@@ -14,7 +14,8 @@
 #include "sim.hpp"
 #include "test_support.hpp"
 
-namespace quadlab {
+// quadlab::paper_controllers_test: a unity build puts several test files in one translation unit.
+namespace quadlab::paper_controllers_test {
 namespace {
 
 using test::kDeg;
@@ -218,4 +219,4 @@ TEST(ClosedLoopOptions, PrintedLawFliesPaper41WithLessYawOvershoot) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::paper_controllers_test

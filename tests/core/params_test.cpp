@@ -8,7 +8,8 @@
 #include <limits>
 #include <set>
 
-namespace quadlab {
+// quadlab::params_test: a unity build puts several test files in one translation unit.
+namespace quadlab::params_test {
 namespace {
 
 TEST(ParamTableTest, DefaultsEqualStructDefaults) {
@@ -172,4 +173,4 @@ TEST(ApplyParamPatchTest, RangeEndsAccepted) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::params_test

@@ -6,7 +6,8 @@
 
 #include "controllers.hpp"
 
-namespace quadlab {
+// quadlab::pid_test: a unity build puts several test files in one translation unit.
+namespace quadlab::pid_test {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -98,4 +99,4 @@ TEST(PidTest, NonFiniteErrorDoesNotPoisonIntegral) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::pid_test

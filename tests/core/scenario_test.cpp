@@ -10,7 +10,8 @@
 #include "sim.hpp"
 #include "test_support.hpp"
 
-namespace quadlab {
+// quadlab::scenario_test: a unity build puts several test files in one translation unit.
+namespace quadlab::scenario_test {
 namespace {
 
 using test::kDeg;
@@ -332,4 +333,4 @@ TEST(ScenarioTest, EveryPresetFliesWithEveryController) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::scenario_test

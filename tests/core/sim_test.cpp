@@ -10,7 +10,8 @@
 
 #include "test_support.hpp"
 
-namespace quadlab {
+// quadlab::sim_test: a unity build puts several test files in one translation unit.
+namespace quadlab::sim_test {
 namespace {
 
 TEST(SampleColumnsTest, NamesAndOrderAsInDesign) {
@@ -293,4 +294,4 @@ TEST(SimulationTest, RunBatchStopsWhenCancelledAndAnUnsetFlagChangesNothing) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::sim_test

@@ -7,7 +7,8 @@
 #include <cmath>
 #include <cstring>
 
-namespace quadlab {
+// quadlab::sweep_test: a unity build puts several test files in one translation unit.
+namespace quadlab::sweep_test {
 namespace {
 
 SweepSpec ShortSpec() {
@@ -175,4 +176,4 @@ TEST(SweepTest, StepsCountDtAndTwins) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::sweep_test

@@ -7,7 +7,8 @@
 
 #include "api.hpp"
 
-namespace quadlab {
+// quadlab::analysis_api_test: a unity build puts several test files in one translation unit.
+namespace quadlab::analysis_api_test {
 namespace {
 
 class AnalyzeApiTest : public ::testing::Test {
@@ -159,4 +160,4 @@ TEST_F(AnalyzeApiTest, OpenApiDocumentsTheRoute) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::analysis_api_test

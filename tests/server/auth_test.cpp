@@ -22,7 +22,8 @@
 #include "serve.hpp"
 #include "temp_dir.hpp"
 
-namespace quadlab {
+// quadlab::auth_test: a unity build puts several test files in one translation unit.
+namespace quadlab::auth_test {
 namespace {
 
 using testing_support::TempDir;
@@ -552,4 +553,4 @@ TEST(ServeTokens, ExitStatus2ForAShortToken) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::auth_test

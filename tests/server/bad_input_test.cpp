@@ -15,7 +15,8 @@
 #include "http_server.hpp"
 #include "net_support.hpp"
 
-namespace quadlab {
+// quadlab::bad_input_test: a unity build puts several test files in one translation unit.
+namespace quadlab::bad_input_test {
 namespace {
 
 namespace fs = std::filesystem;
@@ -577,4 +578,4 @@ TEST(OriginCheck, OnlyThisServersOwnOriginIsAllowed) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::bad_input_test

@@ -18,7 +18,8 @@
 
 extern char** environ;
 
-namespace quadlab {
+// quadlab::batch_cancel_test: a unity build puts several test files in one translation unit.
+namespace quadlab::batch_cancel_test {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -200,4 +201,4 @@ TEST(BatchShutdown, SigtermCancelsRunningBatchesAndExitsWithinTwoSeconds) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::batch_cancel_test

@@ -13,7 +13,8 @@
 #include "codec.hpp"
 #include "sim.hpp"
 
-namespace quadlab {
+// quadlab::cli_run_test: a unity build puts several test files in one translation unit.
+namespace quadlab::cli_run_test {
 namespace {
 
 std::string TempPath(const char* ext) {
@@ -104,4 +105,4 @@ TEST(CliRunTest, SweepWritesMembersAndEnvelope) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::cli_run_test

@@ -7,7 +7,8 @@
 #include <random>
 #include <sstream>
 
-namespace quadlab {
+// quadlab::codec_test: a unity build puts several test files in one translation unit.
+namespace quadlab::codec_test {
 namespace {
 
 std::vector<SeriesResult> ShortRun(std::vector<ControllerKind> kinds, double duration) {
@@ -228,4 +229,4 @@ TEST(CodecDecode, NeverThrowsOnGarbage) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::codec_test

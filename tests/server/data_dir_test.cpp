@@ -18,7 +18,8 @@
 #include "gainset_store.hpp"
 #include "temp_dir.hpp"
 
-namespace quadlab {
+// quadlab::data_dir_test: a unity build puts several test files in one translation unit.
+namespace quadlab::data_dir_test {
 namespace {
 
 using testing_support::ReadAll;
@@ -233,4 +234,4 @@ TEST(GainSetCliTest, ExportImportRoundTrip) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::data_dir_test

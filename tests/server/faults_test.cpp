@@ -22,7 +22,8 @@
 #include "net_support.hpp"
 #include "timing_support.hpp"
 
-namespace quadlab {
+// quadlab::faults_test: a unity build puts several test files in one translation unit.
+namespace quadlab::faults_test {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -508,4 +509,4 @@ TEST(Faults, ShutdownWithHundredOpenStreamsTakesUnderOneSecond) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::faults_test

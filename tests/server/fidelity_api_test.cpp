@@ -17,7 +17,8 @@
 #include "codec.hpp"
 #include "session.hpp"
 
-namespace quadlab {
+// quadlab::fidelity_api_test: a unity build puts several test files in one translation unit.
+namespace quadlab::fidelity_api_test {
 namespace {
 
 std::string TempPath(const char* ext) {
@@ -241,4 +242,4 @@ TEST(FidelityApi, SchemaDescribesStatusesAndTheNewMetrics) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::fidelity_api_test

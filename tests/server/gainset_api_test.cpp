@@ -14,7 +14,8 @@
 #include "http_server.hpp"
 #include "temp_dir.hpp"
 
-namespace quadlab {
+// quadlab::gainset_api_test: a unity build puts several test files in one translation unit.
+namespace quadlab::gainset_api_test {
 namespace {
 
 using testing_support::TempDir;
@@ -264,4 +265,4 @@ TEST(GainSetServerTest, WithoutADataFolderTheStoreIsInMemory) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::gainset_api_test

@@ -11,7 +11,8 @@
 #include "net_support.hpp"
 #include "temp_dir.hpp"
 
-namespace quadlab {
+// quadlab::history_test: a unity build puts several test files in one translation unit.
+namespace quadlab::history_test {
 namespace {
 
 using testing_support::TempDir;
@@ -309,4 +310,4 @@ TEST_F(HistoryTest, CompareErrorsAreAnsweredAsForSimulate) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::history_test

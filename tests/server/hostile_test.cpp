@@ -14,7 +14,8 @@
 #include "net_support.hpp"
 #include "serve.hpp"
 
-namespace quadlab {
+// quadlab::hostile_test: a unity build puts several test files in one translation unit.
+namespace quadlab::hostile_test {
 namespace {
 
 namespace fs = std::filesystem;
@@ -194,4 +195,4 @@ TEST_F(Hostile, OriginAndHostWithoutPortMeanPort80) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::hostile_test

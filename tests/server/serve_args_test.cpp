@@ -7,7 +7,8 @@
 
 #include "serve.hpp"
 
-namespace quadlab {
+// quadlab::serve_args_test: a unity build puts several test files in one translation unit.
+namespace quadlab::serve_args_test {
 namespace {
 
 TEST(ServeArgs, DefaultsWithoutArguments) {
@@ -122,4 +123,4 @@ TEST(ServeArgs, ServeMainExitsWith2OnABadArgumentAnd0OnHelp) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::serve_args_test

@@ -20,7 +20,8 @@
 #include "http_server.hpp"
 #include "timing_support.hpp"
 
-namespace quadlab {
+// quadlab::server_test: a unity build puts several test files in one translation unit.
+namespace quadlab::server_test {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -823,4 +824,4 @@ TEST(ServerLimits, CleanShutdownWithOpenStreams) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::server_test

@@ -19,7 +19,8 @@
 
 extern char** environ;
 
-namespace quadlab {
+// quadlab::slow_clients_test: a unity build puts several test files in one translation unit.
+namespace quadlab::slow_clients_test {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -410,4 +411,4 @@ TEST(SlowClients, ThreeHundredTricklersStarveNothingAndSigtermIsPrompt) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::slow_clients_test

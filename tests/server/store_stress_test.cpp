@@ -19,7 +19,8 @@
 #include "net_support.hpp"
 #include "temp_dir.hpp"
 
-namespace quadlab {
+// quadlab::store_stress_test: a unity build puts several test files in one translation unit.
+namespace quadlab::store_stress_test {
 namespace {
 
 using testing_support::ReadAll;
@@ -225,4 +226,4 @@ TEST(StoreCrashTest, EveryAcknowledgedSetSurvivesKillNine) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::store_stress_test

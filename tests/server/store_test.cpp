@@ -10,7 +10,8 @@
 #include "gainset_store.hpp"
 #include "temp_dir.hpp"
 
-namespace quadlab {
+// quadlab::store_test: a unity build puts several test files in one translation unit.
+namespace quadlab::store_test {
 namespace {
 
 using testing_support::ReadAll;
@@ -314,4 +315,4 @@ TEST(GainSetRulesTest, ValuesAreCheckedLikePatch) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::store_test

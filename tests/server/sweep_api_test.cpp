@@ -7,7 +7,8 @@
 #include "api.hpp"
 #include "sweep_runner.hpp"
 
-namespace quadlab {
+// quadlab::sweep_api_test: a unity build puts several test files in one translation unit.
+namespace quadlab::sweep_api_test {
 namespace {
 
 class SweepApiTest : public ::testing::Test {
@@ -213,4 +214,4 @@ TEST(SimulateCancel, SetFlagCancelsSweepsAndSingleRuns) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::sweep_api_test

@@ -18,7 +18,8 @@
 #include "recorded_request.hpp"
 #include "sweep.hpp"
 
-namespace quadlab {
+// quadlab::values_test: a unity build puts several test files in one translation unit.
+namespace quadlab::values_test {
 namespace {
 
 using testrec::Differs;
@@ -476,9 +477,9 @@ TEST_F(ValuesTest, TimeScaleTwoRunsTwiceAsFast) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::values_test
 
-namespace quadlab {
+namespace quadlab::values_test {
 namespace {
 
 // The history is a ring of `history_seconds` of samples per vehicle: past its cap the oldest
@@ -523,4 +524,4 @@ TEST(HistoryRing, DropsTheOldestSamplesAtItsCap) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::values_test
