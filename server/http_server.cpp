@@ -119,14 +119,16 @@ void Apply(const ApiResponse& a, httplib::Response& res) {
   res.set_content(a.body, a.content_type);
 }
 
+}  // namespace
+
 /// A batch run in flight: its cancel flag (read by the core) and its handler's answer. The
 /// future (std::async) waits for the handler's thread when it goes, so `cancel` outlives it.
+/// (Outside the anonymous namespace: HttpServer::Impl holds a set of them, and in a unity
+/// build this file is not the main file, so GCC warns about -Wsubobject-linkage.)
 struct BatchJob {
   CancelFlag cancel{false};
   std::future<ApiResponse> result;
 };
-
-}  // namespace
 
 struct HttpServer::Impl {
   ServerOptions opt;

@@ -470,8 +470,11 @@ Json Session::ParamsJson() const {
 GainSetRecord Session::GainSetSnapshot() const {
   std::lock_guard lk(m_);
   GainSetRecord r;
-  for (auto k : sim_->config().controllers)
-    r.controllers += (r.controllers.empty() ? "" : ",") + std::string(ControllerId(k));
+  // (Appended in two steps: GCC 12 reports a false -Wrestrict for "," + std::string(...).)
+  for (auto k : sim_->config().controllers) {
+    if (!r.controllers.empty()) r.controllers += ',';
+    r.controllers += ControllerId(k);
+  }
   r.scenario = sim_->config().scenario;
   r.values = GainValuesOf(sim_->params());
   return r;
