@@ -41,6 +41,12 @@ if(QUADLAB_SANITIZE)
     add_compile_options(-Wno-maybe-uninitialized)
   endif()
   add_link_options(-fsanitize=address,undefined)
+  # Eigen decides how it allocates from __SANITIZE_ADDRESS__ (Memory.h: glibc's aligned malloc
+  # unless ASan, else its own aligned_malloc with the original pointer stored in front). With
+  # instrumented and uninstrumented objects in one binary the two meet: an Eigen vector made by
+  # an inline function of a test was freed by src/analysis.cpp's handmade_aligned_free (ASan:
+  # heap-buffer-overflow 8 bytes before the block, 12 AnalysisTest cases). One choice for all.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=0)
 endif()
 function(quadlab_sanitize target)
   target_compile_options(${target} PRIVATE ${QUADLAB_SANITIZE_FLAGS})
