@@ -47,6 +47,9 @@ if(QUADLAB_SANITIZE)
   # an inline function of a test was freed by src/analysis.cpp's handmade_aligned_free (ASan:
   # heap-buffer-overflow 8 bytes before the block, 12 AnalysisTest cases). One choice for all.
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=0)
+  # For the tests' own scaling (tests/server/net_support.hpp: kSanitized), which cannot see
+  # __SANITIZE_ADDRESS__ in their uninstrumented code.
+  add_compile_definitions(QUADLAB_SANITIZED=1)
 endif()
 function(quadlab_sanitize target)
   target_compile_options(${target} PRIVATE ${QUADLAB_SANITIZE_FLAGS})

@@ -20,8 +20,9 @@
 namespace quadlab::testnet {
 
 // Sanitizer builds run the same tests; loops that are cheap in Release are scaled down there
-// (and timeouts widened), see each use.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+// (and timeouts widened), see each use. The ASan build does not instrument the test code
+// (CMakeLists.txt), so it says so with QUADLAB_SANITIZED.
+#if defined(QUADLAB_SANITIZED) || defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 constexpr bool kSanitized = true;
 #elif defined(__has_feature)
 #if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
