@@ -60,11 +60,11 @@ if(QUADLAB_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
-# server/openapi.cpp is one large nlohmann::json literal and no logic, built once per request
-# when the document is asked for: GCC 12 spent 94 s on it at -O3 and over 15 min instrumented at -O2
-# (2 cores, measured). -O0 keeps it seconds; it stays out of the unity batches, whose other
-# sources keep the build's optimisation.
-set_source_files_properties(server/openapi.cpp PROPERTIES COMPILE_OPTIONS "-O0"
+# server/openapi.cpp is one large nlohmann::json literal and no logic, built when the document
+# is asked for: GCC 12 spent 94 s on it at -O3, over 15 min instrumented at -O2 and 70 s
+# instrumented at -O0 (2 cores, measured). -O0 and no sanitizer keep it seconds; it stays out
+# of the unity batches, whose other sources keep the build's optimisation and checks.
+set_source_files_properties(server/openapi.cpp PROPERTIES COMPILE_OPTIONS "-O0;-fno-sanitize=all"
                                                           SKIP_UNITY_BUILD_INCLUSION ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
