@@ -60,6 +60,8 @@ TEST(StoreStressTest, EightSaveWhileEightApplyAndEightList) {
 
   std::atomic<long> saves{0}, applies{0}, lists{0}, torn{0}, errors{0};
   std::vector<long> last_acked(8, -1);
+  // Operations done per thread (3 per i: saver, applier, lister), each written by its thread only.
+  std::vector<long> done(24, 0);
   std::vector<std::thread> threads;
   for (int i = 0; i < 8; ++i) {
     threads.emplace_back([&, i] {  // saver i: set "c<i>", n = 0, 1, 2, ...
@@ -70,6 +72,7 @@ TEST(StoreStressTest, EightSaveWhileEightApplyAndEightList) {
         if (r && (r->status == 200 || r->status == 201)) {
           last_acked[i] = n;
           ++saves;
+          ++done[3 * i];
         } else {
           ++errors;
         }
@@ -82,9 +85,10 @@ TEST(StoreStressTest, EightSaveWhileEightApplyAndEightList) {
         auto r =
             c.Post("/api/sessions/default/gainset",
                    Json{{"name", "c" + std::to_string((i + n) % 8)}}.dump(), "application/json");
-        if (r && r->status == 200)
+        if (r && r->status == 200) {
           ++applies;
-        else if (!r || r->status != 404)  // 404: not saved yet
+          ++done[3 * i + 1];
+        } else if (!r || r->status != 404)  // 404: not saved yet
           ++errors;
       }
     });
@@ -98,6 +102,7 @@ TEST(StoreStressTest, EightSaveWhileEightApplyAndEightList) {
           continue;
         }
         ++lists;
+        ++done[3 * i + 2];
         for (const auto& item : Json::parse(r->body))
           if (!item["name"].is_string()) ++torn;
         auto one = c.Get("/api/gainsets/c" + std::to_string((i + n) % 8));
@@ -108,9 +113,11 @@ TEST(StoreStressTest, EightSaveWhileEightApplyAndEightList) {
   for (auto& t : threads) t.join();
   EXPECT_EQ(torn.load(), 0);
   EXPECT_EQ(errors.load(), 0);
-  EXPECT_GT(saves.load(), 80);
-  EXPECT_GT(applies.load(), 80);
-  EXPECT_GT(lists.load(), 80);
+  // No thread starved: every saver, applier and lister finished several operations in the 3 s
+  // (Release does about 30 each; under TSan at -O1 lists came to 44 in all, so no total floor:
+  // speed is for the benchmarks, this checks that the store serves all three kinds at once).
+  for (int k = 0; k < 24; ++k)
+    EXPECT_GE(done[k], 2) << (k % 3 == 0 ? "saver " : k % 3 == 1 ? "applier " : "lister ") << k / 3;
   // Nothing lost: every set holds its saver's last acknowledged write.
   for (int i = 0; i < 8; ++i) {
     auto r = httplib::Client("127.0.0.1", port).Get("/api/gainsets/c" + std::to_string(i));
