@@ -42,5 +42,6 @@ npm_install() {
 npm_install web
 [[ $WITH_TEST == 1 ]] && npm_install tests/browser
 
+# The dashboard binary only: scripts/test.sh builds the tests and benchmarks it runs.
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build -j2
+cmake --build build -j2 --target quadlab

@@ -1,20 +1,31 @@
 #!/usr/bin/env bash
 # Installs what is missing (including Chromium and clang for the browser tests and the fuzzer),
 # builds, and runs every test through ctest:
-#   1. Release build: core unit tests, server integration tests, browser tests (build/)
+#   1. Release build (build/): the browser tests against the Release binary; the benchmarks
+#      are built
 #   2. the mutation check: every mutation of scripts/mutants.py still applies (--check)
-#   3. the core and server tests again under AddressSanitizer + UndefinedBehaviorSanitizer
+#   3. the core and server tests under AddressSanitizer + UndefinedBehaviorSanitizer
 #      (build-asan/), the server tests under ThreadSanitizer (build-tsan/)
 #   4. a bounded 30 s libFuzzer run over the request decoders (build-fuzz/, clang)
-# QUADLAB_TEST_FAST=1 runs step 1 only.
+# QUADLAB_TEST_FAST=1 instead builds everything in Release and runs every test there (unit,
+# server, browser): the quick loop while working, no sanitizers.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/scripts/setup.sh" --test
 cd "$ROOT"
 status=0
-ctest --test-dir build --output-on-failure --timeout 600 || status=1
-
-if [[ "${QUADLAB_TEST_FAST:-0}" != 1 ]]; then
+if [[ "${QUADLAB_TEST_FAST:-0}" == 1 ]]; then
+  # Everything in the Release build: unit, server and browser tests.
+  cmake -S . -B build -DQUADLAB_UNIT_TESTS=ON >/dev/null
+  cmake --build build -j2
+  ctest --test-dir build --output-on-failure --timeout 600 || status=1
+else
+  # The Release build runs the browser tests (and builds the benchmarks); the unit and server
+  # tests are built and run under the sanitizers below, not twice (docs/testing.md).
+  echo "== Release: browser tests"
+  cmake -S . -B build -DQUADLAB_UNIT_TESTS=OFF >/dev/null
+  cmake --build build -j2
+  ctest --test-dir build -L '^browser$' --output-on-failure --timeout 600 || status=1
   # Every mutation of scripts/mutants.py must still apply (seconds, no build). The CI subset
   # (scripts/mutants.sh --ci) is not run here: 508 s measured on the 2-core machine would take
   # this script past its 20-minute budget (docs/testing.md); run it, or scripts/mutants.sh,

@@ -1,6 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The unit and integration tests (core_tests, server_tests). scripts/test.sh turns them off in
+# the Release build of a full run, which builds them under the sanitizers instead and runs only
+# the browser tests against the Release binary (docs/testing.md, "What runs").
+option(QUADLAB_UNIT_TESTS "Build core_tests and server_tests" ON)
+if(QUADLAB_UNIT_TESTS)
 # Core tests: tests/core/*.cpp, no server, no sockets (with the C baseline of bench/baseline_c.c
 # for the baseline-equivalence tests).
 file(GLOB CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
@@ -25,6 +30,8 @@ if(SERVER_TEST_SOURCES)
   target_compile_definitions(server_tests PRIVATE QUADLAB_BIN="$<TARGET_FILE:quadlab>")
   add_dependencies(server_tests quadlab)
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
+endif()
+
 endif()
 
 # Browser tests: playwright-core + Debian's chromium, run only when both are installed.
@@ -54,8 +61,12 @@ endif()
 # and run `build-fuzz/tests/decode_fuzz build-fuzz/corpus tests/fuzz/corpus` (docs/security.md).
 # ctest runs it for a bounded 30 s (new inputs go to the build tree, not the source tree).
 if(QUADLAB_FUZZ)
+  # The decoders and the core they validate against; not src/analysis.cpp (Eigen, no decoder
+  # uses it), which alone took clang minutes with the fuzzer's instrumentation.
+  set(FUZZ_CORE_SOURCES ${QUADLAB_CORE_SOURCES})
+  list(REMOVE_ITEM FUZZ_CORE_SOURCES ${CMAKE_SOURCE_DIR}/src/analysis.cpp)
   add_executable(decode_fuzz fuzz/decode_fuzz.cpp ${CMAKE_SOURCE_DIR}/server/codec.cpp
-                             ${QUADLAB_CORE_SOURCES})
+                             ${FUZZ_CORE_SOURCES})
   target_include_directories(decode_fuzz PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/server)
   target_link_libraries(decode_fuzz PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
   target_compile_options(decode_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
