@@ -8,6 +8,7 @@
 
 #include "analysis_api.hpp"
 #include "sweep_runner.hpp"
+#include "tuning_api.hpp"
 
 namespace quadlab {
 
@@ -331,6 +332,50 @@ void Api::BuildRoutes() {
       auto out = s.value()->PatchParams(patch.value(), SourceOf(q, "api"), ActorRole(q));
       if (!out) return ErrorResponse(out.error());
       return JsonResponse(200, out.value());
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "GET", r.path = "/api/sessions/{id}/params/bandwidth",
+    r.pattern = SessionPath("/params/bandwidth");
+    r.operation_id = "getBandwidths";
+    r.summary =
+        "The observer and controller bandwidths (wo, wc) and b0 the current ADRC and LADRC "
+        "attitude gains correspond to (src/tuning.hpp)";
+    r.response_schema = "Bandwidths";
+    r.handler = [this](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      Json bw;
+      s.value()->WithSimulation([&](const Simulation& sim) { bw = BandwidthsJson(sim.params()); });
+      return JsonResponse(200, Json{{"session", s.value()->id()}, {"bandwidths", std::move(bw)}});
+    };
+    add(std::move(r));
+  }
+  {
+    Route r;
+    r.method = "POST", r.path = "/api/sessions/{id}/params/bandwidth",
+    r.pattern = SessionPath("/params/bandwidth");
+    r.operation_id = "tuneByBandwidth";
+    r.summary =
+        "Tune by bandwidth: wo, wc, b0 per attitude axis turned into the ADRC or LADRC gains "
+        "(beta = 3wo, 3wo^2, wo^3; kp = wc^2, kd = 2wc; linear-zone equivalent for fal) and "
+        "applied as ONE parameter change (one undo)";
+    r.request_schema = "BandwidthRequest";
+    r.response_schema = "BandwidthResult";
+    r.handler = [this](const ApiRequest& q) {
+      auto s = FindSession(q);
+      if (!s) return ErrorResponse(s.error());
+      const std::string body(q.body);
+      auto out = s.value()->PatchParamsFrom(
+          [&](const Params& p) { return DecodeBandwidthRequest(body, p); }, SourceOf(q, "api"),
+          ActorRole(q));
+      if (!out) return ErrorResponse(out.error());
+      Json j = std::move(out.value());
+      s.value()->WithSimulation(
+          [&](const Simulation& sim) { j["bandwidths"] = BandwidthsJson(sim.params()); });
+      return JsonResponse(200, j);
     };
     add(std::move(r));
   }

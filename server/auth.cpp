@@ -45,6 +45,7 @@ Role RequiredRole(std::string_view op) {
       {"listSessions", Role::kViewer},
       {"getSession", Role::kViewer},
       {"getParams", Role::kViewer},
+      {"getBandwidths", Role::kViewer},
       {"paramHistory", Role::kViewer},
       {"listDisturbances", Role::kViewer},
       {"history", Role::kViewer},
@@ -54,7 +55,7 @@ Role RequiredRole(std::string_view op) {
       // POST but changes nothing: the linear analysis of a live session or a scenario.
       {"analyze", Role::kViewer},
       // Operator (listed for the reader; the default): createSession, deleteSession,
-      // patchParams, setReference, addDisturbance, clearDisturbances, deleteDisturbance,
+      // patchParams, tuneByBandwidth, setReference, addDisturbance, clearDisturbances, deleteDisturbance,
       // control, simulate (batch runs), compare (two batch runs), putGainSet, deleteGainSet,
       // applyGainSet.
   };

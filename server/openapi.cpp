@@ -381,6 +381,51 @@ Json Schemas() {
                          {"envelope", envelope}}}};
   sc["SimulateResult"] = {{"oneOf", Json::array({Ref("Series"), Ref("SweepResult")})}};
   {
+    // GET/POST /api/sessions/{id}/params/bandwidth (server/tuning_api.cpp, src/tuning.hpp).
+    const Json bw = {
+        {"type", "object"},
+        {"properties",
+         {{"wo", {{"type", "number"}, {"description", "observer bandwidth (rad/s)"}}},
+          {"wc", {{"type", "number"}, {"description", "controller bandwidth (rad/s)"}}},
+          {"b0", {{"type", "number"}, {"description", "input gain estimate"}}}}}};
+    const Json per_axis = {{"type", "object"},
+                           {"properties", {{"roll", bw}, {"pitch", bw}, {"yaw", bw}}}};
+    const Json all = {{"type", "object"},
+                      {"description",
+                       "per controller (pid-adrc, ladrc) and attitude axis: the bandwidths the "
+                       "current gains correspond to (pid-adrc: wo = beta1/3, wc = k2 / (2 "
+                       "delta_c^(1-alpha4)))"},
+                      {"properties", {{"pid-adrc", per_axis}, {"ladrc", per_axis}}}};
+    sc["Bandwidths"] = {{"type", "object"},
+                        {"properties", {{"session", {{"type", "string"}}}, {"bandwidths", all}}}};
+    Json bw_in = bw;
+    bw_in["additionalProperties"] = false;
+    bw_in["description"] = "each > 0; a missing one keeps the axis's current value";
+    sc["BandwidthRequest"] = {
+        {"type", "object"},
+        {"additionalProperties", false},
+        {"required", Json::array({"controller", "axes"})},
+        {"description",
+         "ladrc: sets ladrc.<axis>.wo, .wc, .b0. pid-adrc: beta1 = 3wo, beta2 = 3wo^2 "
+         "delta^(1-alpha1), beta3 = wo^3 delta^(1-alpha2), k1 = wc^2 delta_c^(1-alpha3), k2 = "
+         "2wc delta_c^(1-alpha4), b0 (the linear-zone equivalent of the LADRC poles). All axes "
+         "in one change, all or nothing (422 invalid_params names a gain out of its range)."},
+        {"properties",
+         {{"controller", StringEnum({"pid-adrc", "ladrc"}, "which controller's gains")},
+          {"axes",
+           {{"type", "object"},
+            {"additionalProperties", false},
+            {"properties", {{"roll", bw_in}, {"pitch", bw_in}, {"yaw", bw_in}}}}}}}};
+    sc["BandwidthResult"] = {{"type", "object"},
+                             {"properties",
+                              {{"session", {{"type", "string"}}},
+                               {"changed",
+                                {{"type", "object"},
+                                 {"additionalProperties", {{"type", "number"}}},
+                                 {"description", "every gain key set, with its new value"}}},
+                               {"bandwidths", all}}}};
+  }
+  {
     // POST /api/analyze (server/analysis_api.cpp, docs/analysis.md).
     const Json axes = StringEnum({"x", "y", "z", "roll", "pitch", "yaw"}, "axis");
     const Json nums = {{"type", "array"}, {"items", {{"type", "number"}, {"nullable", true}}}};

@@ -504,6 +504,20 @@ void Session::SetValuesLocked(const Params& values, const std::string& source,
 Result<Json> Session::PatchParams(const ParamPatchRequest& req, const std::string& source,
                                   const std::string& role) {
   std::lock_guard lk(m_);
+  return PatchParamsLocked(req, source, role);
+}
+
+Result<Json> Session::PatchParamsFrom(
+    const std::function<Result<ParamPatchRequest>(const Params&)>& make, const std::string& source,
+    const std::string& role) {
+  std::lock_guard lk(m_);
+  auto req = make(sim_->params());
+  if (!req) return req.error();
+  return PatchParamsLocked(req.value(), source, role);
+}
+
+Result<Json> Session::PatchParamsLocked(const ParamPatchRequest& req, const std::string& source,
+                                        const std::string& role) {
   changes_.SetRole(role);
   const Params before = sim_->params();
   if (auto e = ApplyPatchRequest(sim_->params(), req)) return *e;

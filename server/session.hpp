@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -160,6 +161,10 @@ class Session {
   /// `role`: the caller's (operator, local), kept in the change history (issue 20).
   Result<Json> PatchParams(const ParamPatchRequest& req, const std::string& source = "api",
                            const std::string& role = "");
+  /// PatchParams with the patch made from the current parameters under the same lock (no
+  /// change can slip in between): tuning by bandwidth reads the alphas and deltas it matches.
+  Result<Json> PatchParamsFrom(const std::function<Result<ParamPatchRequest>(const Params&)>& make,
+                               const std::string& source = "api", const std::string& role = "");
   /// The current controller values with the session's controllers and scenario (a gain set
   /// without a name).
   GainSetRecord GainSetSnapshot() const;
@@ -203,6 +208,8 @@ class Session {
   void PublishStatusLocked(std::string_view why);
   void PublishParamsLocked();
   /// Applies `values` (already valid) as one recorded change from `source`.
+  Result<Json> PatchParamsLocked(const ParamPatchRequest& req, const std::string& source,
+                                 const std::string& role);
   void SetValuesLocked(const Params& values, const std::string& source, const std::string& note);
   void ResetHistoryLocked();
   Json StatusJsonLocked() const;

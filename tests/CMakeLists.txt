@@ -54,6 +54,12 @@ if(NODE_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.mjs)
                    --quadlab $<TARGET_FILE:quadlab> --web-root ${CMAKE_SOURCE_DIR}/web
                    --artifacts ${CMAKE_BINARY_DIR}/artifacts)
   set_tests_properties(browser_access PROPERTIES LABELS browser TIMEOUT 300)
+  # Linear analysis on the page and tuning by bandwidth (issue 16).
+  add_test(NAME browser_analysis
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/analysis.mjs
+                   --quadlab $<TARGET_FILE:quadlab> --web-root ${CMAKE_SOURCE_DIR}/web
+                   --artifacts ${CMAKE_BINARY_DIR}/artifacts)
+  set_tests_properties(browser_analysis PROPERTIES LABELS browser TIMEOUT 480)
 endif()
 
 # libFuzzer target over the request decoders (clang only): configure a separate build with

@@ -5,149 +5,21 @@
 //        [--screenshot docs/screenshot.png] [--paper-screenshot docs/figures/paper-view.png] [--headed]
 //
 // Prints one line per check and a closing `N passed, M failed`; exits non-zero on failure.
-import { spawn } from 'node:child_process';
 import fs from 'node:fs';
-import net from 'node:net';
-import os from 'node:os';
 import path from 'node:path';
-import { fileURLToPath } from 'node:url';
+// Prerequisites, the server (its own --data folder, kept across the restarts of one run: the
+// restore offer after a restart is tested; removed at exit), fetch and the check runner: the
+// harness that ux.mjs and analysis.mjs use too.
+import { setup, freePort, startServer as harnessStart, stopServer, api, until, assert, runner, sleep, CHROMIUM, CHROMIUM_ARGS } from './harness.mjs';
 
-const HERE = path.dirname(fileURLToPath(import.meta.url));
-const CHROMIUM = '/usr/lib/chromium/chromium';
-// Flags measured to work as root on this kind of machine (shared/NOTES-deps.md).
-const CHROMIUM_ARGS = [
-  '--no-sandbox', '--disable-gpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
-  '--disable-background-networking', '--disable-component-update', '--disable-sync', '--no-first-run',
-];
 const SESSION = 'default';
-
-function parseArgs(argv) {
-  const out = {};
-  for (let i = 0; i < argv.length; i++) {
-    const a = argv[i];
-    if (!a.startsWith('--')) continue;
-    const key = a.slice(2);
-    const next = argv[i + 1];
-    if (next === undefined || next.startsWith('--')) out[key] = true;
-    else { out[key] = next; i++; }
-  }
-  return out;
-}
-
-function fail(msg) {
-  console.error(`browser tests: ${msg}`);
-  console.log('0 passed, 1 failed');
-  process.exit(1);
-}
-
-const args = parseArgs(process.argv.slice(2));
-if (!args.quadlab || !args['web-root']) {
-  fail('usage: node run.mjs --quadlab <binary> --web-root <dir> [--artifacts <dir>] [--screenshot <png>]');
-}
-const QUADLAB = path.resolve(args.quadlab);
-const WEB_ROOT = path.resolve(args['web-root']);
-const ARTIFACTS = path.resolve(args.artifacts || path.join(process.cwd(), 'artifacts'));
-
-// --- prerequisites, each with a clear message ------------------------------------------------
-if (!fs.existsSync(QUADLAB)) fail(`quadlab binary not found at ${QUADLAB} (build it first)`);
-if (!fs.existsSync(CHROMIUM)) fail(`chromium not found at ${CHROMIUM}: install Debian's package (apt-get install chromium)`);
-if (!fs.existsSync(path.join(WEB_ROOT, 'index.html'))) fail(`no index.html in --web-root ${WEB_ROOT}`);
-for (const dep of ['three/build/three.module.js', 'uplot/dist/uPlot.esm.js']) {
-  if (!fs.existsSync(path.join(WEB_ROOT, 'node_modules', dep))) {
-    fail(`${path.join(WEB_ROOT, 'node_modules', dep)} missing: run \`npm ci\` in ${WEB_ROOT}`);
-  }
-}
-let chromium;
-try {
-  ({ chromium } = await import('playwright-core'));
-} catch {
-  fail(`playwright-core is not installed: run \`npm ci\` in ${HERE}`);
-}
-fs.mkdirSync(ARTIFACTS, { recursive: true });
-
-// --- server ----------------------------------------------------------------------------------
-function freePort() {
-  return new Promise((resolve, reject) => {
-    const s = net.createServer();
-    s.unref();
-    s.on('error', reject);
-    s.listen(0, '127.0.0.1', () => { const { port } = s.address(); s.close(() => resolve(port)); });
-  });
-}
-
+const env = await setup(process.argv.slice(2));
+const { args, ARTIFACTS, chromium } = env;
 const serverLog = fs.createWriteStream(path.join(ARTIFACTS, 'browser-server.log'));
-// Its own data folder (gain sets): never the user's ~/.local/share/quadlab. Kept across the
-// restarts of one run (restore after a restart is tested), removed at exit.
-const DATA_DIR = fs.mkdtempSync(path.join(os.tmpdir(), 'quadlab-browser-data-'));
-process.on('exit', () => { try { fs.rmSync(DATA_DIR, { recursive: true, force: true }); } catch { /* gone */ } });
+const startServer = (port) => harnessStart(env, port, serverLog);
 let server = null;
-
-async function startServer(port) {
-  const child = spawn(QUADLAB, ['serve', '--port', String(port), '--web-root', WEB_ROOT, '--data', DATA_DIR], { stdio: ['ignore', 'pipe', 'pipe'] });
-  child.stdout.pipe(serverLog, { end: false });
-  child.stderr.pipe(serverLog, { end: false });
-  let exited = null;
-  child.on('exit', (code, sig) => { exited = { code, sig }; });
-  const deadline = Date.now() + 20000;
-  while (Date.now() < deadline) {
-    if (exited) throw new Error(`quadlab serve exited early (${JSON.stringify(exited)}); see ${serverLog.path}`);
-    try {
-      const r = await fetch(`http://127.0.0.1:${port}/api/health`);
-      if (r.ok) return child;
-    } catch { /* not up yet */ }
-    await sleep(100);
-  }
-  child.kill('SIGKILL');
-  throw new Error(`quadlab serve did not answer /api/health on port ${port} within 20 s`);
-}
-
-async function stopServer(child) {
-  if (!child || child.exitCode !== null || child.signalCode !== null) return;
-  const done = new Promise((r) => child.once('exit', r));
-  child.kill('SIGTERM');
-  const t = setTimeout(() => child.kill('SIGKILL'), 5000);
-  await done;
-  clearTimeout(t);
-}
-
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-
-async function api(port, method, p, body) {
-  const init = { method, headers: {} };
-  if (body !== undefined) { init.headers['Content-Type'] = 'application/json'; init.body = JSON.stringify(body); }
-  const r = await fetch(`http://127.0.0.1:${port}${p}`, init);
-  const text = await r.text();
-  let data = null;
-  try { data = text ? JSON.parse(text) : null; } catch { data = text; }
-  if (!r.ok) throw new Error(`${method} ${p} -> ${r.status} ${text.slice(0, 200)}`);
-  return data;
-}
 const listOf = (d, k) => (Array.isArray(d) ? d : (d && Array.isArray(d[k]) ? d[k] : []));
-
-async function until(what, fn, timeoutMs = 8000, everyMs = 100) {
-  const deadline = Date.now() + timeoutMs;
-  let last;
-  while (Date.now() < deadline) {
-    try { last = await fn(); if (last) return last; } catch (e) { last = e; }
-    await sleep(everyMs);
-  }
-  throw new Error(`timed out after ${timeoutMs / 1000} s waiting for ${what}${last instanceof Error ? ` (${last.message})` : ''}`);
-}
-
-// --- checks ----------------------------------------------------------------------------------
-const results = [];
-async function check(name, fn) {
-  const t0 = Date.now();
-  try {
-    await fn();
-    results.push({ name, ok: true });
-    console.log(`PASS ${name} (${((Date.now() - t0) / 1000).toFixed(1)} s)`);
-  } catch (e) {
-    results.push({ name, ok: false, error: e.message });
-    console.log(`FAIL ${name}: ${e.message}`);
-  }
-}
-function assert(cond, msg) { if (!cond) throw new Error(msg); }
+const { check, results } = runner(args.only);
 
 const port = await freePort();
 let browser = null;
@@ -344,7 +216,8 @@ await check('moving a slider changes the server\'s parameter', async () => {
   await page.click('#tab-gains');
   const table = listOf(await api(port, 'GET', `/api/sessions/${SESSION}/params`), 'params');
   assert(table.length > 0, 'GET params returned no parameters');
-  const keys = await q(() => [...document.querySelectorAll('#pane-gains input[type="range"]')].map((e) => e.dataset.key));
+  // The parameter list (the Tune-by-bandwidth sliders in the same tab are not table rows).
+  const keys = await q(() => [...document.querySelectorAll('#gains-list input[type="range"]')].map((e) => e.dataset.key));
   assert(keys.length === table.filter((p) => (p.kind || 'real') !== 'bool').length,
     `${keys.length} sliders for ${table.length} parameters`);
   sliderKey = keys.find((k) => /adrc\.roll\.beta1$/.test(k)) || keys[0];
@@ -361,7 +234,7 @@ await check('moving a slider changes the server\'s parameter', async () => {
   }, 5000);
   const shown = await q((k) => Number(document.querySelector(`#pane-gains .param[data-key="${k}"] input.val`).value), sliderKey);
   const info = table.find((p) => p.key === sliderKey);
-  const scale = info.unit === 'rad' || info.unit === 'rad/s' ? 180 / Math.PI : 1;
+  const scale = info.unit === 'rad' ? 180 / Math.PI : 1;  // rad/s rows are bandwidths, shown in rad/s
   assert(Math.abs(shown - after.v * scale) <= Math.abs(info.step * scale) + 1e-9,
     `page shows ${shown}, server has ${after.v}`);
 });

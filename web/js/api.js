@@ -13,9 +13,10 @@ export class ApiError extends Error {
   }
 }
 
-async function request(method, path, body) {
+async function request(method, path, body, signal) {
   // Every change the page makes is recorded as coming from `page` (the change history).
   const init = { method, headers: { 'X-QuadLab-Source': 'page' } };
+  if (signal) init.signal = signal;  // an aborted request rejects with an AbortError
   if (body !== undefined) {
     init.headers['Content-Type'] = 'application/json';
     init.body = JSON.stringify(body);
@@ -81,6 +82,13 @@ export class Api {
   deleteGainSet(name) { return request('DELETE', `/api/gainsets/${encodeURIComponent(name)}`); }
   applyGainSet(name) { return request('POST', `${this.base}/gainset`, { name }); }
   compare(spec) { return request('POST', '/api/compare', spec); }
+  // Linear analysis and tuning by bandwidth (issue 16, docs/analysis.md).
+  /** `spec`: {session | scenario, controller?, axes?, points?, ...}; `signal`: an AbortSignal. */
+  analyze(spec, signal) { return request('POST', '/api/analyze', spec, signal); }
+  /** {bandwidths: {"pid-adrc": {roll: {wo, wc, b0}, ...}, ladrc: {...}}} of the current gains. */
+  bandwidths() { return request('GET', `${this.base}/params/bandwidth`); }
+  /** `axes`: {roll: {wo?, wc?, b0?}, ...}: the gains of `controller` set in ONE change. */
+  setBandwidths(controller, axes) { return request('POST', `${this.base}/params/bandwidth`, { controller, axes }); }
 }
 
 /**

@@ -8,6 +8,8 @@ import { FlightPanel } from './flight_panel.js';
 import { MetricsTable } from './metrics_table.js';
 import { PaperView } from './paper_view.js';
 import { Workbench } from './workbench.js';
+import { AnalysisPanel } from './analysis_panel.js';
+import { BandwidthPanel } from './bandwidth_panel.js';
 import { fmt } from './units.js';
 import { showTokenPrompt, applyRole } from './access.js';
 
@@ -29,7 +31,9 @@ function toast(msg, kind = 'error') {
 // --- panels ---------------------------------------------------------------------------------
 const scene = new Scene3D($('scene'), $('legend3d'), $('hud3d'));
 const plots = new Plots($('plot-grid'));
-const params = new ParamsPanel($('pane-gains'), api, toast);
+const params = new ParamsPanel($('gains-list'), api, toast);
+const analysis = new AnalysisPanel($('analysis'), api, toast);
+const bandwidth = new BandwidthPanel($('bw-panel'), api, toast);
 const workbench = new Workbench($('pane-tune'), api, toast);
 const disturbances = new DisturbancePanel($('pane-dist'), api, toast);
 const flight = new FlightPanel($('pane-flight'), api, toast, () => { plots.clear(); scene.clearTrails(); });
@@ -52,6 +56,33 @@ function setMode(m) {
 $('btn-mode-live').addEventListener('click', () => setMode('live'));
 $('btn-mode-paper').addEventListener('click', () => setMode('paper'));
 window.addEventListener('hashchange', () => setMode(location.hash === '#paper' ? 'paper' : 'live'));
+
+// Live plots | Analysis in the plots panel: the Gains panel stays beside either, so the poles
+// and margins follow a gain while it is dragged.
+let plotView = 'plots';
+function setPlotView(v) {
+  plotView = v;
+  $('btn-view-plots').setAttribute('aria-pressed', String(v === 'plots'));
+  $('btn-view-analysis').setAttribute('aria-pressed', String(v === 'analysis'));
+  $('plot-grid').hidden = v !== 'plots';
+  $('analysis').hidden = v !== 'analysis';
+  document.querySelector('.plots .plots-only').hidden = v !== 'plots';
+  analysis.setVisible(v === 'analysis');
+  if (v === 'plots') plots.fit();
+}
+$('btn-view-plots').addEventListener('click', () => setPlotView('plots'));
+$('btn-view-analysis').addEventListener('click', () => setPlotView('analysis'));
+
+// Gains | Tune by bandwidth in the Gains tab.
+function setGainsMode(m) {
+  $('btn-gains-direct').setAttribute('aria-pressed', String(m === 'direct'));
+  $('btn-gains-bw').setAttribute('aria-pressed', String(m === 'bw'));
+  $('gains-list').hidden = m !== 'direct';
+  $('bw-panel').hidden = m !== 'bw';
+  if (m === 'bw') bandwidth.refresh();
+}
+$('btn-gains-direct').addEventListener('click', () => setGainsMode('direct'));
+$('btn-gains-bw').addEventListener('click', () => setGainsMode('bw'));
 
 // Tabs (WAI-ARIA tabs pattern: arrow keys move between tabs).
 const tabs = [...document.querySelectorAll('[role="tab"]')];
@@ -114,6 +145,7 @@ let lastFrame = null;
 let frames = 0;
 let lastUiUpdate = 0;
 let vehicleSig = '';
+let lastRefSig = '';
 
 function setConn(state, detail) {
   const c = $('conn');
@@ -222,6 +254,16 @@ function onFrame(f) {
     const adrc = Math.max(0, f.vehicles.findIndex((v) => v.controller === 'pid-adrc'));
     sel.value = String(adrc);
     plots.setAdrcVehicle(adrc);
+    analysis.setVehicles(f.vehicles);
+    bandwidth.setVehicles(f.vehicles);
+  }
+  // The analysis is at hover at the reference: a new set point (or a moving reference) is a new
+  // operating point, recomputed at most once a second.
+  const r = f.reference;
+  const refSig = r ? [r.x, r.y, r.z, r.yaw].map((v) => Number(v).toFixed(3)).join(',') : '';
+  if (refSig !== lastRefSig) {
+    if (lastRefSig) analysis.invalidate(1000);
+    lastRefSig = refSig;
   }
   const now = performance.now();
   if (now - lastUiUpdate > 150) {  // text readouts at ~7 Hz are plenty
@@ -267,7 +309,7 @@ let paramsLoaded = false;
 const stream = new Stream(api.eventsUrl(), {
   onState: setConn,
   onFrame,
-  onParams: (d) => { params.onEvent(d); workbench.onParams(); },
+  onParams: (d) => { params.onEvent(d); workbench.onParams(); analysis.invalidate(); bandwidth.onParams(); },
   // A status event's vehicles carry controller and failure, not metrics: merged into the last
   // frame's vehicles (a paused session sends no new frame, so replacing them blanked the table).
   onStatus: (d) => {
@@ -280,12 +322,19 @@ const stream = new Stream(api.eventsUrl(), {
     if (!again) await firstView();  // before any read: a read counts as use
     // On every (re)connect re-read what may have changed while we were away.
     if (!paramsLoaded) {
-      try { params.load(await api.params()); paramsLoaded = true; } catch (e) { toast(`Could not read parameters: ${e.message}`); }
+      try {
+        const table = await api.params();
+        params.load(table);
+        bandwidth.setTable(table);
+        paramsLoaded = true;
+      } catch (e) { toast(`Could not read parameters: ${e.message}`); }
     } else {
       params.refresh();
     }
     loadStatic();
     workbench.refresh();
+    analysis.invalidate(0);  // whatever changed while away
+    bandwidth.refresh();
     needBackfill = true;
     checkInstance(again);
     if (again) toast('Reconnected to the server', 'info');
@@ -324,7 +373,7 @@ if (location.hash === '#paper') setMode('paper');
 
 // Introspection for the browser tests and the console (read-only use).
 window.quadlab = {
-  api, plots, scene, params, disturbances, stream, paper, workbench,
+  api, plots, scene, params, disturbances, stream, paper, workbench, analysis, bandwidth,
   get mode() { return mode; },
   get frames() { return frames; },
   get lastFrame() { return lastFrame; },

@@ -97,7 +97,9 @@ export class ParamsPanel {
   }
 
   row(p) {
-    const disp = displayUnit(p.unit);
+    // The table's rad/s rows are bandwidths (ladrc.<axis>.wo, .wc): frequencies, shown in rad/s
+    // as the Tune-by-bandwidth sliders show them, not converted like an angular rate to °/s.
+    const disp = p.unit === 'rad/s' ? { unit: 'rad/s', scale: 1 } : displayUnit(p.unit);
     const id = `param-${p.key.replace(/[^a-zA-Z0-9_-]/g, '_')}`;
     const wrap = document.createElement('div');
     wrap.className = 'param';
