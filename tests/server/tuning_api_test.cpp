@@ -9,7 +9,8 @@
 
 #include "api.hpp"
 
-namespace quadlab {
+// quadlab::tuning_api_test: a unity build puts several test files in one translation unit.
+namespace quadlab::tuning_api_test {
 namespace {
 
 class BandwidthApiTest : public ::testing::Test {
@@ -178,4 +179,4 @@ TEST_F(BandwidthApiTest, BadInputGetsAJsonErrorAndChangesNothing) {
 }
 
 }  // namespace
-}  // namespace quadlab
+}  // namespace quadlab::tuning_api_test
