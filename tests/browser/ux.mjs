@@ -495,10 +495,11 @@ await check('6b metrics: after a disturbance "settle s" is counted from its onse
   try {
     await until('t > 14 s (settled)', () => q(() => window.quadlab.lastFrame?.t > 14), 20000);
     await api(port, 'POST', `/api/sessions/${s}/disturbances`, { kind: 'gust', channel: 'x', magnitude: 2, duration: 1 });
-    // The cell and the frame's metrics read together: the cell must be the settling time restated
-    // from the onset, segment_start + settling_time - disturbance_onset, and marked.
+    // The cell and the metrics of the frame it shows (the table renders at ~7 Hz, so not
+    // lastFrame, which can be a newer frame with other metrics): the cell must be the settling
+    // time restated from the onset, segment_start + settling_time - disturbance_onset, and marked.
     const read = () => q(() => {
-      const f = window.quadlab.lastFrame, m = f?.vehicles?.[0]?.metrics?.x;
+      const f = window.quadlab.shownFrame, m = f?.vehicles?.[0]?.metrics?.x;
       const row = [...document.querySelectorAll('#metrics tbody tr')].find((tr) => tr.querySelector('th')?.textContent === 'settle s');
       return { text: row ? row.cells[1].textContent : '', m, t: f?.t };
     });

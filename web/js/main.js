@@ -142,6 +142,7 @@ document.addEventListener('keydown', (ev) => {
 
 // --- stream ---------------------------------------------------------------------------------
 let lastFrame = null;
+let shownFrame = null;  // the frame the text readouts and the metrics table show (~7 Hz)
 let frames = 0;
 let lastUiUpdate = 0;
 let vehicleSig = '';
@@ -274,6 +275,7 @@ function onFrame(f) {
 
 function updateReadouts(f) {
   if (document.body.classList.contains('stale')) return;
+  shownFrame = f;
   $('ro-time').textContent = `${f.t.toFixed(2)} s`;
   $('ro-rtf').textContent = fmt(f.rtf, 3);
   $('ro-scenario').textContent = f.scenario || '–';
@@ -377,5 +379,6 @@ window.quadlab = {
   get mode() { return mode; },
   get frames() { return frames; },
   get lastFrame() { return lastFrame; },
+  get shownFrame() { return shownFrame; },
   get connection() { return $('conn').dataset.state; },
 };
