@@ -4,7 +4,6 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 
 #include <chrono>
@@ -14,9 +13,9 @@
 
 #include "http_server.hpp"
 #include "net_support.hpp"
+#include "serve_process.hpp"
 #include "temp_dir.hpp"
 
-extern char** environ;
 
 // quadlab::batch_cancel_test: a unity build puts several test files in one translation unit.
 namespace quadlab::batch_cancel_test {
@@ -121,80 +120,30 @@ TEST_F(BatchCancel, AHalfClosedClientGetsItsWholePaddedAnswer) {
 
 // --- SIGTERM, against the binary ---------------------------------------------------------------
 
-struct Child {
-  pid_t pid{-1};
-  int port{-1};
-};
-
-Child SpawnServe(const std::string& data) {
-  int out[2];
-  if (::pipe(out) != 0) return {};
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_adddup2(&fa, out[1], 1);
-  posix_spawn_file_actions_addclose(&fa, out[0]);
-  std::vector<std::string> args = {QUADLAB_BINARY, "serve", "--port", "0", "--data", data};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  Child c;
-  if (posix_spawn(&c.pid, QUADLAB_BINARY, &fa, nullptr, argv.data(), environ) != 0) c.pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  ::close(out[1]);
-  std::string banner;  // a pipe: read(), not recv()
-  const auto t0 = Clock::now();
-  char ch;
-  while (Since(t0) < 10 && banner.find('\n') == std::string::npos && ::read(out[0], &ch, 1) == 1)
-    banner += ch;
-  ::close(out[0]);
-  const auto at = banner.find("http://127.0.0.1:");
-  if (at != std::string::npos) c.port = std::atoi(banner.c_str() + at + 17);
-  return c;
-}
-
-int WaitExit(pid_t pid, double seconds) {
-  const auto t0 = Clock::now();
-  while (Since(t0) < seconds) {
-    int st = 0;
-    if (::waitpid(pid, &st, WNOHANG) == pid) return st;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return -1;
-}
-
 // The issue: SIGTERM waited for a running batch (11 s; over 60 s for a dt = 1e-4 sweep). Both
 // slots busy, one with a JSON sweep (padded) and one with a CSV run (never padded: only the
 // shutdown's cancel stops it), clients still connected: the server exits within 2 s.
 TEST(BatchShutdown, SigtermCancelsRunningBatchesAndExitsWithinTwoSeconds) {
   if (testnet::kSanitized) GTEST_SKIP() << "timing target: Release only";
   testing_support::TempDir data("quadlab_batch_sigterm");
-  Child srv = SpawnServe(data.path());
-  ASSERT_GT(srv.pid, 0);
-  if (srv.port <= 0) {
-    ::kill(srv.pid, SIGKILL);
-    ::waitpid(srv.pid, nullptr, 0);
-  }
-  ASSERT_GT(srv.port, 0) << "no banner from quadlab serve";
-  const int a = Connect(srv.port), b = Connect(srv.port);
+  auto srv = testproc::ServeProcess::Start(QUADLAB_BINARY, data.path(), data / "serve.out");
+  ASSERT_GT(srv.port(), 0) << "no port line from quadlab serve: " << srv.Log();
+  const int a = Connect(srv.port()), b = Connect(srv.port());
   ASSERT_GE(a, 0);
   ASSERT_GE(b, 0);
-  SendAll(a, Post(srv.port, "/api/simulate", kLongSweep));
-  SendAll(b, Post(srv.port, "/api/simulate?format=csv", kLongRun));
+  SendAll(a, Post(srv.port(), "/api/simulate", kLongSweep));
+  SendAll(b, Post(srv.port(), "/api/simulate?format=csv", kLongRun));
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  const RawResponse busy = Exchange(srv.port, Post(srv.port, "/api/simulate", kTiny));
+  const RawResponse busy = Exchange(srv.port(), Post(srv.port(), "/api/simulate", kTiny));
   EXPECT_EQ(busy.status, 503) << "both batch slots should be busy: " << busy.body;
 
   const auto t0 = Clock::now();
-  ASSERT_EQ(::kill(srv.pid, SIGTERM), 0);
-  const int st = WaitExit(srv.pid, 30);
+  ASSERT_TRUE(srv.Signal(SIGTERM));
+  const int st = srv.WaitExit(30);
   const double exit_s = Since(t0);
   std::printf("[ cancel  ] SIGTERM to exit with two batches running: %.3f s\n", exit_s);
   ::close(a);
   ::close(b);
-  if (st == -1) {
-    ::kill(srv.pid, SIGKILL);
-    ::waitpid(srv.pid, nullptr, 0);
-  }
   ASSERT_NE(st, -1) << "quadlab serve did not exit within 30 s of SIGTERM";
   EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
   EXPECT_LT(exit_s, 2.0);

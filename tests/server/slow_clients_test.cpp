@@ -4,7 +4,6 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 
 #include <atomic>
@@ -15,9 +14,9 @@
 
 #include "http_server.hpp"
 #include "net_support.hpp"
+#include "serve_process.hpp"
 #include "temp_dir.hpp"
 
-extern char** environ;
 
 // quadlab::slow_clients_test: a unity build puts several test files in one translation unit.
 namespace quadlab::slow_clients_test {
@@ -230,63 +229,15 @@ TEST_F(Protocol, HeaderFloodsAre431AndCostNoMemory) {
 
 // --- the slow-client target, against the binary ------------------------------------------------
 
-struct Child {
-  pid_t pid{-1};
-  int port{-1};
-};
-
-Child SpawnServe(const std::string& data_dir) {
-  int out[2];
-  if (::pipe(out) != 0) return {};
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_adddup2(&fa, out[1], 1);
-  posix_spawn_file_actions_addclose(&fa, out[0]);
-  std::vector<std::string> args = {QUADLAB_BINARY, "serve", "--port", "0", "--data", data_dir};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  Child c;
-  if (posix_spawn(&c.pid, QUADLAB_BINARY, &fa, nullptr, argv.data(), environ) != 0) c.pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  ::close(out[1]);
-  std::string line;
-  std::string banner;  // a pipe: read(), not recv()
-  const auto t0 = Clock::now();
-  char ch;
-  while (Since(t0) < 10 && banner.find('\n') == std::string::npos && ::read(out[0], &ch, 1) == 1)
-    banner += ch;
-  ::close(out[0]);
-  const auto at = banner.find("http://127.0.0.1:");
-  if (at != std::string::npos) c.port = std::atoi(banner.c_str() + at + 17);
-  return c;
-}
-
-/// Waits for `pid` to exit for up to `seconds`; returns its wait status or -1.
-int WaitExit(pid_t pid, double seconds) {
-  const auto t0 = Clock::now();
-  while (Since(t0) < seconds) {
-    int st = 0;
-    if (::waitpid(pid, &st, WNOHANG) == pid) return st;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return -1;
-}
-
 // Item 2 target: while 300 slow clients trickle (200 request heads, 100 bodies, each one byte
 // every 500 ms, reconnecting when dropped), /api/health answers within 1 s, the default
 // stream keeps >= 55 frames/s, and SIGTERM ends the server within 2 s.
 TEST(SlowClients, ThreeHundredTricklersStarveNothingAndSigtermIsPrompt) {
   if (testnet::kSanitized) GTEST_SKIP() << "timing target: Release only";
   testing_support::TempDir data("quadlab_slow");  // never the user's data folder
-  Child srv = SpawnServe(data.path());
-  ASSERT_GT(srv.pid, 0);
-  if (srv.port <= 0) {
-    ::kill(srv.pid, SIGKILL);
-    ::waitpid(srv.pid, nullptr, 0);
-  }
-  ASSERT_GT(srv.port, 0) << "no banner from quadlab serve";
-  const int port = srv.port;
+  auto srv = testproc::ServeProcess::Start(QUADLAB_BINARY, data.path(), data / "serve.out");
+  ASSERT_GT(srv.port(), 0) << "no port line from quadlab serve: " << srv.Log();
+  const int port = srv.port();
 
   // The default session's stream: frames counted in a window.
   std::atomic<bool> quit{false};
@@ -392,8 +343,8 @@ TEST(SlowClients, ThreeHundredTricklersStarveNothingAndSigtermIsPrompt) {
   EXPECT_GE(during, std::min(55.0, 0.8 * baseline));
 
   const auto t0 = Clock::now();
-  ASSERT_EQ(::kill(srv.pid, SIGTERM), 0);
-  const int st = WaitExit(srv.pid, 10);
+  ASSERT_TRUE(srv.Signal(SIGTERM));
+  const int st = srv.WaitExit(10);
   const double exit_s = Since(t0);
   std::printf("[ slow    ] SIGTERM to exit: %.3f s\n", exit_s);
   quit = true;
@@ -401,10 +352,6 @@ TEST(SlowClients, ThreeHundredTricklersStarveNothingAndSigtermIsPrompt) {
   reader.join();
   for (auto& s : slow)
     if (s.fd >= 0) ::close(s.fd);
-  if (st == -1) {
-    ::kill(srv.pid, SIGKILL);
-    ::waitpid(srv.pid, nullptr, 0);
-  }
   ASSERT_NE(st, -1) << "quadlab serve did not exit within 10 s of SIGTERM";
   EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
   EXPECT_LT(exit_s, 2.0);

@@ -17,6 +17,7 @@
 #include "gainset_store.hpp"
 #include "http_server.hpp"
 #include "net_support.hpp"
+#include "serve_process.hpp"
 #include "temp_dir.hpp"
 
 // quadlab::store_stress_test: a unity build puts several test files in one translation unit.
@@ -134,63 +135,17 @@ TEST(StoreStressTest, EightSaveWhileEightApplyAndEightList) {
 
 // --- kill -9 ------------------------------------------------------------------------------
 
-struct Proc {
-  pid_t pid{-1};
-  int port{0};
-  Proc() = default;
-  Proc(const Proc&) = delete;
-  Proc& operator=(const Proc&) = delete;
-  Proc(Proc&& o) noexcept : pid(std::exchange(o.pid, -1)), port(o.port) {}
-  /// Waits for the child (after a kill); returns its wait status.
-  int Reap() {
-    int status = 0;
-    if (pid > 0) waitpid(std::exchange(pid, -1), &status, 0);
-    return status;
-  }
-  ~Proc() {  // a failed ASSERT must not leave a server running
-    if (pid > 0) {
-      ::kill(pid, SIGKILL);
-      Reap();
-    }
-  }
-};
-
-/// Starts `quadlab serve --port 0 --data dir` and reads its port from the first line.
-Proc StartServe(const std::string& dir, const TempDir& logs) {
-  const std::string out = logs / "serve.out";
-  // Emptied here, before the fork: a restart must not read the previous server's port line
-  // before the child's O_TRUNC.
-  ::close(::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644));
-  Proc p;
-  p.pid = fork();
-  if (p.pid == 0) {
-    const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(o, 1);
-    dup2(o, 2);
-    execl(QUADLAB_BIN, QUADLAB_BIN, "serve", "--port", "0", "--data", dir.c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  for (int i = 0; i < 400 && p.port == 0; ++i) {
-    const std::string text = ReadAll(out);
-    const auto at = text.find("http://127.0.0.1:");
-    if (at != std::string::npos) p.port = std::atoi(text.c_str() + at + 17);
-    std::this_thread::sleep_for(std::chrono::milliseconds(25));
-  }
-  return p;
-}
-
 TEST(StoreCrashTest, EveryAcknowledgedSetSurvivesKillNine) {
   TempDir dir("quadlab_crash"), logs("quadlab_crash_logs");
-  Proc p = StartServe(dir.path(), logs);
-  ASSERT_GT(p.port, 0) << ReadAll(logs / "serve.out");
+  auto p = testproc::ServeProcess::Start(QUADLAB_BIN, dir.path(), logs / "serve.out");
+  ASSERT_GT(p.port(), 0) << p.Log();
   std::mutex m;
   std::map<std::string, std::string> acked;  // name -> the 2xx answer's body
   std::atomic<bool> stop{false};
   std::vector<std::thread> clients;
   for (int i = 0; i < 4; ++i) {
     clients.emplace_back([&, i] {
-      httplib::Client c("127.0.0.1", p.port);
+      httplib::Client c("127.0.0.1", p.port());
       c.set_read_timeout(5, 0);
       for (long n = 0; !stop; ++n) {
         const std::string name = "k" + std::to_string(i) + "-" + std::to_string(n);
@@ -203,7 +158,7 @@ TEST(StoreCrashTest, EveryAcknowledgedSetSurvivesKillNine) {
     });
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(testnet::kSanitized ? 3000 : 1500));
-  ::kill(p.pid, SIGKILL);  // mid-write, most likely
+  p.Signal(SIGKILL);  // mid-write, most likely
   p.Reap();
   stop = true;
   for (auto& t : clients) t.join();
@@ -213,9 +168,9 @@ TEST(StoreCrashTest, EveryAcknowledgedSetSurvivesKillNine) {
     sql::Db db(dir / "quadlab.db", 0x00000002);  // SQLITE_OPEN_READWRITE
     EXPECT_EQ(db.QueryText("PRAGMA integrity_check"), "ok");
   }
-  Proc q = StartServe(dir.path(), logs);
-  ASSERT_GT(q.port, 0) << ReadAll(logs / "serve.out");
-  httplib::Client c("127.0.0.1", q.port);
+  auto q = testproc::ServeProcess::Start(QUADLAB_BIN, dir.path(), logs / "serve.out");
+  ASSERT_GT(q.port(), 0) << q.Log();
+  httplib::Client c("127.0.0.1", q.port());
   std::size_t same = 0;
   for (const auto& [name, body] : acked) {
     auto r = c.Get("/api/gainsets/" + name);
@@ -226,7 +181,7 @@ TEST(StoreCrashTest, EveryAcknowledgedSetSurvivesKillNine) {
     same += r->body == body;
   }
   EXPECT_EQ(same, acked.size());
-  ::kill(q.pid, SIGTERM);
+  q.Signal(SIGTERM);
   const int status = q.Reap();
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
   std::printf("[ crash    ] %zu acknowledged sets, all back after kill -9\n", acked.size());
