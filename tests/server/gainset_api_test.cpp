@@ -12,6 +12,7 @@
 
 #include "gainset.hpp"
 #include "http_server.hpp"
+#include "in_process_server.hpp"
 #include "temp_dir.hpp"
 
 // quadlab::gainset_api_test: a unity build puts several test files in one translation unit.
@@ -21,17 +22,7 @@ namespace {
 using testing_support::TempDir;
 using Clock = std::chrono::steady_clock;
 
-std::unique_ptr<HttpServer> StartServer(const std::string& data_dir) {
-  ServerOptions opt;
-  opt.port = 0;
-  opt.max_streams = 8;
-  opt.threads = 24;
-  opt.data_dir = data_dir;
-  auto s = std::make_unique<HttpServer>(opt);
-  std::string err;
-  EXPECT_TRUE(s->Start(&err)) << err;
-  return s;
-}
+using testing_support::StartInProcessServer;
 
 struct Client {
   int port;
@@ -76,7 +67,7 @@ Json Body(const httplib::Result& r) {
 class GainSetApiTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    server_ = StartServer(dir_.path());
+    server_ = StartInProcessServer(dir_.path());
     cli_ = Client{server_->port()};
   }
   TempDir dir_{"quadlab_gainset_api"};
@@ -235,7 +226,7 @@ TEST_F(GainSetApiTest, SetsSurviveARestart) {
   ASSERT_EQ(cli_.Put("/api/gainsets/kept", R"({"note":"n","params":{"smc.M":12.5}})")->status, 201);
   const std::string body = cli_.Get("/api/gainsets/kept")->body;
   server_->Stop();
-  server_ = StartServer(dir_.path());
+  server_ = StartInProcessServer(dir_.path());
   Client again{server_->port()};
   auto r = again.Get("/api/gainsets/kept");
   ASSERT_TRUE(r);

@@ -8,6 +8,7 @@
 
 #include "gainset.hpp"
 #include "http_server.hpp"
+#include "in_process_server.hpp"
 #include "net_support.hpp"
 #include "temp_dir.hpp"
 
@@ -18,17 +19,7 @@ namespace {
 using testing_support::TempDir;
 using Clock = std::chrono::steady_clock;
 
-std::unique_ptr<HttpServer> StartServer(const std::string& data_dir) {
-  ServerOptions opt;
-  opt.port = 0;
-  opt.max_streams = 8;
-  opt.threads = 24;
-  opt.data_dir = data_dir;
-  auto s = std::make_unique<HttpServer>(opt);
-  std::string err;
-  EXPECT_TRUE(s->Start(&err)) << err;
-  return s;
-}
+using testing_support::StartInProcessServer;
 
 struct Client {
   int port;
@@ -112,7 +103,7 @@ TEST(ChangeHistoryTest, IsBoundedAndANewChangeDropsTheUndoneOnes) {
 class HistoryTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    server_ = StartServer(dir_.path());
+    server_ = StartInProcessServer(dir_.path());
     cli_ = Client{server_->port()};
   }
   TempDir dir_{"quadlab_history"};
@@ -235,7 +226,7 @@ TEST_F(HistoryTest, AutosavesWithinTwoSecondsAndOffersTheValuesAfterARestart) {
   EXPECT_LT(WaitForAutosave(cli_, "adrc.roll.beta1", 48, limit), limit);
 
   server_->Stop();
-  server_ = StartServer(dir_.path());
+  server_ = StartInProcessServer(dir_.path());
   Client again{server_->port()};
   EXPECT_EQ(again.Param("adrc.roll.beta1"), Def("adrc.roll.beta1"));  // a fresh session
   Json point = again.GetJson("/api/gainsets/restart:default");
