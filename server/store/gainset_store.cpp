@@ -204,28 +204,21 @@ void GainSetStore::PutLocked(const GainSetRecord& r, bool* created) {
   auto find = db_->Prepare("SELECT created FROM gainsets WHERE name = ?1");
   find.Bind(1, r.name);
   *created = !find.Step();
-  if (*created) {
-    db_->Prepare(
-           "INSERT INTO gainsets(name, note, created, updated, controllers, scenario) "
-           "VALUES(?1, ?2, ?3, ?3, ?4, ?5)")
-        .Bind(1, r.name)
-        .Bind(2, r.note)
-        .Bind(3, now)
-        .Bind(4, r.controllers)
-        .Bind(5, r.scenario)
-        .Run();
-  } else {
-    db_->Prepare(
-           "UPDATE gainsets SET note = ?2, updated = ?3, controllers = ?4, scenario = ?5 "
-           "WHERE name = ?1")
-        .Bind(1, r.name)
-        .Bind(2, r.note)
-        .Bind(3, now)
-        .Bind(4, r.controllers)
-        .Bind(5, r.scenario)
-        .Run();
+  // One statement for both (SQLite's UPSERT): a new set gets created = updated = now, a
+  // replaced one keeps its created time and loses its old values.
+  db_->Prepare(
+         "INSERT INTO gainsets(name, note, created, updated, controllers, scenario) "
+         "VALUES(?1, ?2, ?3, ?3, ?4, ?5) ON CONFLICT(name) DO UPDATE SET note = excluded.note, "
+         "updated = excluded.updated, controllers = excluded.controllers, "
+         "scenario = excluded.scenario")
+      .Bind(1, r.name)
+      .Bind(2, r.note)
+      .Bind(3, now)
+      .Bind(4, r.controllers)
+      .Bind(5, r.scenario)
+      .Run();
+  if (!*created)
     db_->Prepare("DELETE FROM gainset_values WHERE set_name = ?1").Bind(1, r.name).Run();
-  }
   auto ins = db_->Prepare("INSERT INTO gainset_values(set_name, key, value) VALUES(?1, ?2, ?3)");
   for (const auto& [k, v] : r.values) {
     ins.Bind(1, r.name).Bind(2, k).Bind(3, v);
