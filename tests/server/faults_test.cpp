@@ -355,9 +355,12 @@ TEST(Faults, ClientThatStopsReadingIsDroppedWithoutSlowingOthers) {
   // A writer blocked by the stalled reader shows as a gap of about the 2 s write timeout; that
   // is what the gap bound catches. The rate floor is lower for the heavy session (4 vehicles at
   // 10x, CPU-bound: on a loaded machine its own steps, not the stalled reader, slow it; measured
-  // 44 Hz at load 24 while the light session and the meter kept 58 Hz and 98 %).
+  // 44 Hz at load 24 while the light session and the meter kept 58 Hz and 98 %). Under TSan at
+  // -O1 the heavy session's own steps held it to 16 Hz with the meter at 100 % and a largest gap
+  // of 127 ms (fresh-clone run, 2026-12-20): its floor there is 10 Hz, and the gap bound is what
+  // tells a blocked writer (about the 2 s write timeout) from slow steps.
   for (auto* tap : {&same, &other}) {
-    const double floor_hz = kSanitized ? 30.0 : tap == &same ? 35.0 : 50.0;
+    const double floor_hz = kSanitized ? (tap == &same ? 10.0 : 30.0) : tap == &same ? 35.0 : 50.0;
     const auto t = tap->frame_times();
     ASSERT_GT(t.size(), 30u);
     const double span = Seconds(t.back() - t.front());
