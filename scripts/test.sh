@@ -28,7 +28,7 @@ else
   ctest --test-dir build -L '^browser$' --output-on-failure --timeout 600 || status=1
   # Every mutation of scripts/mutants.py must still apply (seconds, no build). The CI subset
   # (scripts/mutants.sh --ci) is not run here: 508 s measured on the 2-core machine would take
-  # this script past its 20-minute budget (docs/testing.md); run it, or scripts/mutants.sh,
+  # this script further past its 20-minute budget (docs/testing.md); run it, or scripts/mutants.sh,
   # before landing a change to guarded code.
   echo "== mutation check: every mutation still applies"
   scripts/mutants.sh --check || status=1
