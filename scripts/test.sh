@@ -38,21 +38,29 @@ else
   # the measured stage times).
   SAN_OPT="-O1 -g1"
   # The sanitized tests run two at a time (-j2): they wait on sockets and timers more than they
-  # compute, and every timing target is Release-only or scaled for them (net_support.hpp,
-  # kSanitized; docs/testing.md, "Wall-clock thresholds").
+  # compute. Those with wall-clock thresholds (docs/testing.md, "Wall-clock thresholds") run
+  # after them, one at a time: two at once starved Faults.ClientThatStopsReading...'s heavy
+  # session under TSan (21 frames in 4 s).
+  TIMED='^(Faults|ServerLimits|SlowClients|BatchShutdown|BatchCancel|StoreStressTest|StoreCrashTest)[.]|^ServerTest[.](FramesAt60Hz|ConcurrentStreams)|^ValuesTest[.]TimeScale'
+  sanitized_ctest() {  # build dir, label regex, per-test timeout
+    local rc=0
+    ctest --test-dir "$1" -L "$2" -E "$TIMED" -j2 --output-on-failure --timeout "$3" || rc=1
+    ctest --test-dir "$1" -L "$2" -R "$TIMED" --output-on-failure --timeout "$3" || rc=1
+    return $rc
+  }
   echo "== AddressSanitizer + UndefinedBehaviorSanitizer: core and server tests"
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$SAN_OPT" \
         "-DCMAKE_C_FLAGS_RELWITHDEBINFO=$SAN_OPT" -DQUADLAB_SANITIZE=ON -DQUADLAB_BENCH=OFF >/dev/null
   cmake --build build-asan -j2 --target core_tests server_tests
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --test-dir build-asan -L '^(core|server)$' -j2 --output-on-failure --timeout 600 || status=1
+    sanitized_ctest build-asan '^(core|server)$' 600 || status=1
 
   echo "== ThreadSanitizer: server tests"
   cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$SAN_OPT" \
         "-DCMAKE_C_FLAGS_RELWITHDEBINFO=$SAN_OPT" -DQUADLAB_TSAN=ON -DQUADLAB_BENCH=OFF >/dev/null
   cmake --build build-tsan -j2 --target server_tests
   TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$ROOT/tests/tsan.supp" \
-    ctest --test-dir build-tsan -L '^server$' -j2 --output-on-failure --timeout 900 || status=1
+    sanitized_ctest build-tsan '^server$' 900 || status=1
 
   echo "== libFuzzer: request decoders, 30 s"
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
