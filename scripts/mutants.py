@@ -411,8 +411,11 @@ def main():
         os.makedirs(tree, exist_ok=True)
         log("mutants: syncing %s (%d files changed)" % (tree, sync_tree(tree)))
         if not os.path.exists(os.path.join(bdir, "CMakeCache.txt")):
+            # No unity build: a mutation edits one file, and rebuilding only that file is the
+            # point of the persistent scratch build (a unity batch is 8 files).
             subprocess.run(["cmake", "-S", tree, "-B", bdir, "-DCMAKE_BUILD_TYPE=Release",
-                            "-DQUADLAB_BENCH=OFF"], check=True, capture_output=True)
+                            "-DQUADLAB_BENCH=OFF", "-DQUADLAB_UNITY=OFF"], check=True,
+                           capture_output=True)
     # A signal restores the file being mutated (the finally below) before the script exits.
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, lambda n, f: sys.exit(128 + n))
