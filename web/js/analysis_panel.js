@@ -9,6 +9,7 @@
 // drawn only if its number is still the newest, so a slow old answer never covers a newer one.
 import uPlot from 'uplot';
 import { vehicleColor } from './colors.js';
+import { el } from './dom.js';
 
 const DEBOUNCE_MS = 200;
 const LOOPS = [
@@ -22,16 +23,6 @@ const COLS = [
   ['ms', 'Ms', 'sensitivity peak max |1/(1+L)|'],
 ];
 
-const el = (tag, attrs = {}, ...kids) => {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === 'class') e.className = v;
-    else if (k.startsWith('on')) e.addEventListener(k.slice(2), v);
-    else e.setAttribute(k, v);
-  }
-  for (const c of kids) e.append(c);
-  return e;
-};
 const num = (v, p = 3) => (typeof v === 'number' && Number.isFinite(v) ? Number(v.toPrecision(p)).toString() : '–');
 /** Signed log scale of the pole map: 0 stays 0, decades are equally spaced. */
 const slog = (v) => Math.sign(v) * Math.log10(1 + Math.abs(v));

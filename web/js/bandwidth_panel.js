@@ -5,6 +5,7 @@
 // kp = ωc², kd = 2ωc, and the fal linear-zone equivalent for pid-adrc) and applies as one change:
 // one Undo in the Tune tab reverts it (a drag merges into one change, as any slider's).
 import { fmt } from './units.js';
+import { el } from './dom.js';
 
 const AXES = [['roll', 'φ roll'], ['pitch', 'θ pitch'], ['yaw', 'ψ yaw']];
 const FIELDS = [['wo', 'ωo', 'observer bandwidth'], ['wc', 'ωc', 'controller bandwidth']];
@@ -15,16 +16,6 @@ const LOG_STEPS = 1000;
 // Slider travel when the parameter table has no ladrc.<axis>.wo/wc row (it always has one).
 const FALLBACK = { wo: { min: 1, max: 500 }, wc: { min: 0.1, max: 100 } };
 
-const el = (tag, attrs = {}, ...kids) => {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === 'class') e.className = v;
-    else if (k.startsWith('on')) e.addEventListener(k.slice(2), v);
-    else e.setAttribute(k, v);
-  }
-  for (const c of kids) e.append(c);
-  return e;
-};
 
 export class BandwidthPanel {
   constructor(root, api, toast) {

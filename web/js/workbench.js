@@ -5,17 +5,8 @@
 // Everything goes through the REST API (docs/api.md); other pages see each change through the
 // `params` event, as with any change.
 import uPlot from 'uplot';
+import { el } from './dom.js';
 
-const el = (tag, attrs = {}, ...kids) => {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attrs)) {
-    if (k === 'class') e.className = v;
-    else if (k.startsWith('on')) e.addEventListener(k.slice(2), v);
-    else e.setAttribute(k, v);
-  }
-  for (const c of kids) e.append(c);
-  return e;
-};
 
 const num = (v) => (typeof v === 'number' && Number.isFinite(v) ? Number(v.toPrecision(4)).toString() : '–');
 const NAME_RE = /^[A-Za-z0-9 _.-]{1,64}$/;
