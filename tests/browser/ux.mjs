@@ -230,8 +230,12 @@ await check('4 layout: no horizontal scroll from 1920 to 800 px, the Flight pane
 /** Every plot's y scales cover the finite data in view; twin-axis zeros line up. */
 // Measured on what the next animation frame paints: render() first, since the columns are views
 // of the series buffers (a back-fill rewrites them at once, the scales follow at the next frame,
-// which a loaded machine can delay by more than the 300 ms waited below).
-const scaleReport = (q) => q(() => { window.quadlab.plots.render(); return window.quadlab.plots.plots.map((p) => {
+// which a loaded machine can delay by more than the 300 ms waited below). uPlot applies the new
+// scales in a microtask after setData (its commit()), so the report waits for one before reading.
+const scaleReport = (q) => q(async () => {
+  window.quadlab.plots.render();
+  await new Promise((r) => queueMicrotask(r));
+  return window.quadlab.plots.plots.map((p) => {
   const u = p.u;
   const [x0, x1] = [u.scales.x.min, u.scales.x.max];
   const t = u.data[0];
@@ -253,7 +257,8 @@ const scaleReport = (q) => q(() => { window.quadlab.plots.render(); return windo
     if (a.min <= 0 && a.max >= 0 && b.min <= 0 && b.max >= 0) out.zeros = Math.abs(u.valToPos(0, keys[0]) - u.valToPos(0, keys[1]));
   }
   return out;
-}); });
+  });
+});
 function assertScales(rep, when) {
   const bad = rep.filter((r) => r.bad.length).map((r) => `${r.id} ${r.bad.join(', ')}`);
   assert(bad.length === 0, `${when}: clipped: ${bad.join(' | ')}`);
