@@ -28,6 +28,8 @@ if(SERVER_TEST_SOURCES)
   target_compile_definitions(server_tests PRIVATE QUADLAB_BINARY="$<TARGET_FILE:quadlab>")
   # The binary, for the tests that start `quadlab serve` as a process (exit codes, kill -9).
   target_compile_definitions(server_tests PRIVATE QUADLAB_BIN="$<TARGET_FILE:quadlab>")
+  # The recorded outputs and answers of the golden tests (tests/server/golden_test.cpp).
+  target_compile_definitions(server_tests PRIVATE QUADLAB_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
   add_dependencies(server_tests quadlab)
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
 endif()
