@@ -62,6 +62,12 @@ if(NODE_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.mjs)
                    --quadlab $<TARGET_FILE:quadlab> --web-root ${CMAKE_SOURCE_DIR}/web
                    --artifacts ${CMAKE_BINARY_DIR}/artifacts)
   set_tests_properties(browser_analysis PROPERTIES LABELS browser TIMEOUT 480)
+  # The served OpenAPI document through a real validator (@apidevtools/swagger-parser 12.x);
+  # no browser, but the same npm folder and the same Release binary.
+  add_test(NAME openapi_validate
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/openapi_validate.mjs
+                   --quadlab $<TARGET_FILE:quadlab>)
+  set_tests_properties(openapi_validate PROPERTIES LABELS browser TIMEOUT 120)
 endif()
 
 # libFuzzer target over the request decoders (clang only): configure a separate build with
