@@ -212,19 +212,16 @@ MUTATIONS = [
         "  for (const auto& [key, value] : patch)")],
       what="a bad patch half-applies"),
     # ------------------------------------------------------------------ sweeps
-    M("sweep-envelope-rank-off-by-one", "src/sweep.cpp",
-      [("const auto lo = static_cast<std::size_t>(std::floor(pos));\n          const std::size_t hi"
-        " = std::min(lo + 1, column.size() - 1);",
-        "const auto lo = static_cast<std::size_t>(std::ceil(pos));\n          const std::size_t hi"
-        " = std::min(lo + 1, column.size() - 1);")],
-      ci=True, what="envelope percentiles one rank off"),
+    M("sweep-percentile-rank-off-by-one", "src/sweep.cpp",
+      [("const auto lo = static_cast<std::size_t>(std::floor(pos));",
+        "const auto lo = static_cast<std::size_t>(std::ceil(pos));")],
+      ci=True, what="envelope and summary percentiles one rank off (one function since issue 11)"),
     M("sweep-seeds-all-equal", "src/sweep.cpp",
       [("m.seed = s.config.seed + index % per_set;", "m.seed = s.config.seed;")],
       what="every Monte Carlo member with the same seed"),
-    M("sweep-summary-rank-off-by-one", "server/sweep_runner.cpp",
-      [("const auto lo = static_cast<std::size_t>(std::floor(pos));",
-        "const auto lo = static_cast<std::size_t>(std::ceil(pos));")],
-      binary=SERVER, what="summary percentiles one rank off"),
+    M("sweep-summary-unsorted", "src/sweep.cpp",
+      [("std::sort(vals.begin(), vals.end());\n        r.p5", "r.p5")],
+      binary=SERVER, what="summary percentiles read from the unsorted values"),
     # ------------------------------------------------------------------ encoders and pacing
     M("frame-roll-pitch-swapped", "server/codec.cpp",
       [('{"roll", Num(s.roll)}, {"pitch", Num(s.pitch)}',

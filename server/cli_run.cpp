@@ -366,16 +366,11 @@ int Run(const std::vector<std::string>& args) {
       }
       std::fprintf(table, "%-9s %-6s %-15s %6s %11s %11s %11s\n", "vehicle", "axis", "metric", "n",
                    "p5", "p50", "p95");
-      for (const Json& row : j["summary"]) {
-        auto cell = [](const Json& v) {
-          return v.is_number() ? Cell(v.get<double>()) : std::string("-");
-        };
+      for (const SummaryRow& row : SummarizeSweep(spec, members))
         std::fprintf(table, "%-9s %-6s %-15s %6zu %11s %11s %11s\n",
-                     row["controller"].get<std::string>().c_str(),
-                     row["axis"].get<std::string>().c_str(),
-                     row["metric"].get<std::string>().c_str(), row["n"].get<std::size_t>(),
-                     cell(row["p5"]).c_str(), cell(row["p50"]).c_str(), cell(row["p95"]).c_str());
-      }
+                     std::string(ControllerId(cfg.controllers[row.vehicle])).c_str(),
+                     std::string(kAxisNames[row.axis]).c_str(), row.metric, row.n,
+                     Cell(row.p5).c_str(), Cell(row.p50).c_str(), Cell(row.p95).c_str());
     }
     return 0;
   }

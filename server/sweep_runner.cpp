@@ -47,19 +47,6 @@ std::vector<SweepMember> RunSweepParallel(const SweepSpec& spec, unsigned thread
   return out;
 }
 
-namespace {
-
-double Percentile(std::vector<double>& v, double p) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double pos = p / 100.0 * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
-}  // namespace
-
 Json SweepToJson(const SweepSpec& spec, const std::vector<SweepMember>& members,
                  const Envelope& env) {
   Json j;
@@ -95,42 +82,17 @@ Json SweepToJson(const SweepSpec& spec, const std::vector<SweepMember>& members,
   }
   j["members"] = std::move(ms);
 
-  // Distribution of the main metrics over the members.
+  // Distribution of the main metrics over the members (src/sweep.hpp, SummarizeSweep).
   Json summary = Json::array();
-  // The disturbance figures: counterfactual when the sweep asked for it, else onset-relative
-  // (each under its own name).
-  using M = double AxisMetrics::*;
-  const std::pair<const char*, M> cf_names[] = {{"peak_deviation", &AxisMetrics::peak_deviation},
-                                                {"recovery_time", &AxisMetrics::recovery_time}};
-  const std::pair<const char*, M> onset_names[] = {
-      {"onset_peak_deviation", &AxisMetrics::onset_peak_deviation},
-      {"onset_recovery_time", &AxisMetrics::onset_recovery_time}};
-  std::vector<std::pair<const char*, M>> names = {{"settling_time", &AxisMetrics::settling_time},
-                                                  {"overshoot", &AxisMetrics::overshoot},
-                                                  {"iae", &AxisMetrics::iae}};
-  for (const auto& n : spec.counterfactual ? cf_names : onset_names) names.push_back(n);
-  for (std::size_t v = 0; v < spec.config.controllers.size(); ++v)
-    for (int a = 0; a < 6; ++a)
-      for (const auto& [name, field] : names) {
-        std::vector<double> vals;
-        for (const SweepMember& m : members) {
-          const double x = m.metrics[v][a].*field;
-          if (std::isfinite(x)) vals.push_back(x);
-        }
-        if (vals.empty()) continue;
-        double mean = 0;
-        for (double x : vals) mean += x;
-        mean /= static_cast<double>(vals.size());
-        const std::size_t count = vals.size();
-        summary.push_back({{"controller", ControllerId(spec.config.controllers[v])},
-                           {"axis", kAxisNames[a]},
-                           {"metric", name},
-                           {"n", count},
-                           {"mean", Num(mean)},
-                           {"p5", Num(Percentile(vals, 5))},
-                           {"p50", Num(Percentile(vals, 50))},
-                           {"p95", Num(Percentile(vals, 95))}});
-      }
+  for (const SummaryRow& r : SummarizeSweep(spec, members))
+    summary.push_back({{"controller", ControllerId(spec.config.controllers[r.vehicle])},
+                       {"axis", kAxisNames[r.axis]},
+                       {"metric", r.metric},
+                       {"n", r.n},
+                       {"mean", Num(r.mean)},
+                       {"p5", Num(r.p5)},
+                       {"p50", Num(r.p50)},
+                       {"p95", Num(r.p95)}});
   j["summary"] = std::move(summary);
 
   Json e;

@@ -169,18 +169,60 @@ Envelope ComputeEnvelope(const SweepSpec& s, const std::vector<SweepMember>& mem
         }
         if (column.empty()) continue;
         std::sort(column.begin(), column.end());
-        for (std::size_t p = 0; p < 5; ++p) {
-          // Linear interpolation between closest ranks.
-          const double pos =
-              kEnvelopePercentiles[p] / 100.0 * static_cast<double>(column.size() - 1);
-          const auto lo = static_cast<std::size_t>(std::floor(pos));
-          const std::size_t hi = std::min(lo + 1, column.size() - 1);
-          env.bands[v][c][p][k] =
-              column[lo] + (pos - static_cast<double>(lo)) * (column[hi] - column[lo]);
-        }
+        for (std::size_t p = 0; p < 5; ++p)
+          env.bands[v][c][p][k] = PercentileOfSorted(column, kEnvelopePercentiles[p]);
       }
     }
   return env;
+}
+
+double PercentileOfSorted(const std::vector<double>& sorted, double p) {
+  if (sorted.empty()) return kNaN;
+  // Linear interpolation between closest ranks.
+  const double pos = p / 100.0 * static_cast<double>(sorted.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, sorted.size() - 1);
+  return sorted[lo] + (pos - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+}
+
+std::vector<SummaryRow> SummarizeSweep(const SweepSpec& s,
+                                       const std::vector<SweepMember>& members) {
+  using M = double AxisMetrics::*;
+  std::vector<std::pair<const char*, M>> names = {{"settling_time", &AxisMetrics::settling_time},
+                                                  {"overshoot", &AxisMetrics::overshoot},
+                                                  {"iae", &AxisMetrics::iae}};
+  if (s.counterfactual) {
+    names.emplace_back("peak_deviation", &AxisMetrics::peak_deviation);
+    names.emplace_back("recovery_time", &AxisMetrics::recovery_time);
+  } else {
+    names.emplace_back("onset_peak_deviation", &AxisMetrics::onset_peak_deviation);
+    names.emplace_back("onset_recovery_time", &AxisMetrics::onset_recovery_time);
+  }
+  std::vector<SummaryRow> rows;
+  std::vector<double> vals;
+  for (std::size_t v = 0; v < s.config.controllers.size(); ++v)
+    for (int a = 0; a < 6; ++a)
+      for (const auto& [name, field] : names) {
+        vals.clear();
+        for (const SweepMember& m : members) {
+          const double x = m.metrics[v][a].*field;
+          if (std::isfinite(x)) vals.push_back(x);
+        }
+        if (vals.empty()) continue;
+        SummaryRow r;
+        r.vehicle = v;
+        r.axis = a;
+        r.metric = name;
+        r.n = vals.size();
+        for (double x : vals) r.mean += x;
+        r.mean /= static_cast<double>(vals.size());
+        std::sort(vals.begin(), vals.end());
+        r.p5 = PercentileOfSorted(vals, 5);
+        r.p50 = PercentileOfSorted(vals, 50);
+        r.p95 = PercentileOfSorted(vals, 95);
+        rows.push_back(r);
+      }
+  return rows;
 }
 
 }  // namespace quadlab

@@ -83,4 +83,24 @@ inline constexpr std::array<double, 5> kEnvelopePercentiles = {5, 25, 50, 75, 95
 /// Percentile envelopes over all members (NaN samples of diverged members are ignored).
 Envelope ComputeEnvelope(const SweepSpec& s, const std::vector<SweepMember>& members);
 
+/// The p-th percentile (0-100) of `sorted` (ascending), by linear interpolation between the
+/// closest ranks; NaN if empty. The envelopes and the summary both use it.
+double PercentileOfSorted(const std::vector<double>& sorted, double p);
+
+/// One row of a sweep's summary: the distribution of one metric of one axis of one vehicle
+/// over the members whose value is finite (members where it is NaN are left out; a metric no
+/// member has gets no row).
+struct SummaryRow {
+  std::size_t vehicle{0};  // index into config.controllers
+  int axis{0};             // kAxisNames
+  const char* metric{""};  // settling_time, overshoot, iae, then the disturbance figures
+  std::size_t n{0};
+  double mean{0}, p5{0}, p50{0}, p95{0};
+};
+
+/// The summary of `members`: settling_time, overshoot, iae and the disturbance figures, per
+/// vehicle and axis. The disturbance figures are peak_deviation and recovery_time when the
+/// sweep ran counterfactually, else onset_peak_deviation and onset_recovery_time.
+std::vector<SummaryRow> SummarizeSweep(const SweepSpec& s, const std::vector<SweepMember>& members);
+
 }  // namespace quadlab
