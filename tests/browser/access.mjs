@@ -8,38 +8,12 @@
 // Prints one line per check and a closing `N passed, M failed`; exits non-zero on failure.
 import fs from 'node:fs';
 import path from 'node:path';
-import { setup, freePort, startServer, stopServer, until, assert, runner, sleep, CHROMIUM, CHROMIUM_ARGS } from './harness.mjs';
+import { startSuite, until, assert, sleep } from './harness.mjs';
 
-const env = await setup(process.argv.slice(2));
-const { args, ARTIFACTS } = env;
-const { check, results } = runner(args.only);
-const port = await freePort();
-const base = `http://127.0.0.1:${port}`;
 const OP = 'browser-operator-token-0123456789';
 const VIEWER = 'browser-viewer-token-0123456789';
-const log = fs.createWriteStream(path.join(ARTIFACTS, 'browser-access-server.log'));
-let server = null;
-let browser = null;
-
-const watchdog = setTimeout(() => { console.log('FAIL watchdog: browser access tests took over 240 s'); finish(1); }, 240000);
-async function finish(code) {
-  clearTimeout(watchdog);
-  try { await browser?.close(); } catch { /* ignore */ }
-  await stopServer(server).catch(() => {});
-  const passed = results.filter((r) => r.ok).length;
-  const failed = results.length - passed + (code && results.every((r) => r.ok) ? 1 : 0);
-  console.log(`${passed} passed, ${failed} failed`);
-  process.exit(failed ? 1 : 0);
-}
-
-try {
-  server = await startServer(env, port, log, ['--token', OP, '--viewer-token', VIEWER, '--log']);
-} catch (e) {
-  console.log(`FAIL server starts: ${e.message}`);
-  results.push({ name: 'server starts', ok: false });
-  await finish(1);
-}
-browser = await env.chromium.launch({ executablePath: CHROMIUM, headless: !args.headed, args: CHROMIUM_ARGS });
+const suite = await startSuite({ name: 'browser access tests', log: 'browser-access-server.log', watchdogS: 240, serverArgs: ['--token', OP, '--viewer-token', VIEWER, '--log'] });
+const { ARTIFACTS, check, port, base, browser, finish } = suite;
 
 async function newPage() {
   const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });

@@ -6,38 +6,11 @@
 //   node tests/browser/analysis.mjs --quadlab build/quadlab --web-root web --artifacts build/artifacts [--only REGEX] [--headed]
 //
 // Prints one line per check and a closing `N passed, M failed`; exits non-zero on failure.
-import fs from 'node:fs';
 import path from 'node:path';
-import { setup, freePort, startServer, stopServer, api, until, assert, runner, sleep, CHROMIUM, CHROMIUM_ARGS } from './harness.mjs';
+import { startSuite, api, until, assert, sleep } from './harness.mjs';
 
-const env = await setup(process.argv.slice(2));
-const { args, ARTIFACTS } = env;
-const { check, results } = runner(args.only);
-const port = await freePort();
-const base = `http://127.0.0.1:${port}`;
-const log = fs.createWriteStream(path.join(ARTIFACTS, 'browser-analysis-server.log'));
-let server = null;
-let browser = null;
-
-const watchdog = setTimeout(() => { console.log('FAIL watchdog: browser analysis tests took over 420 s'); finish(1); }, 420000);
-async function finish(code) {
-  clearTimeout(watchdog);
-  try { await browser?.close(); } catch { /* ignore */ }
-  await stopServer(server).catch(() => {});
-  const passed = results.filter((r) => r.ok).length;
-  const failed = results.length - passed + (code && results.every((r) => r.ok) ? 1 : 0);
-  console.log(`${passed} passed, ${failed} failed`);
-  process.exit(failed ? 1 : 0);
-}
-
-try {
-  server = await startServer(env, port, log);
-} catch (e) {
-  console.log(`FAIL server starts: ${e.message}`);
-  results.push({ name: 'server starts', ok: false });
-  await finish(1);
-}
-browser = await env.chromium.launch({ executablePath: CHROMIUM, headless: !args.headed, args: CHROMIUM_ARGS });
+const suite = await startSuite({ name: 'browser analysis tests', log: 'browser-analysis-server.log', watchdogS: 420 });
+const { ARTIFACTS, check, port, base, browser, finish } = suite;
 
 const paramValue = async (s, key) => (await api(port, 'GET', `/api/sessions/${s}/params`)).find((p) => p.key === key).value;
 const history = async (s) => api(port, 'GET', `/api/sessions/${s}/params/history`);

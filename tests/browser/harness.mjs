@@ -1,6 +1,7 @@
-// Shared pieces of the browser test programs (ux.mjs): argument parsing, a real `quadlab serve`
-// on a free port, Debian's chromium through playwright-core, and a `check()` runner that prints
-// one line per check and a closing `N passed, M failed`.
+// Shared pieces of the browser test programs (run, ux, access, analysis .mjs): argument parsing,
+// a real `quadlab serve` on a free port, Debian's chromium through playwright-core, a `check()`
+// runner that prints one line per check and a closing `N passed, M failed`, and `startSuite()`,
+// the start-up they all share.
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import net from 'node:net';
@@ -141,4 +142,47 @@ export function runner(only) {
     }
   }
   return { check, results };
+}
+
+/**
+ * The start-up every test program shares: the prerequisites (setup), the check runner (`--only
+ * REGEX`), a free port, the server's log in ARTIFACTS/`log`, a watchdog of `watchdogS` seconds,
+ * `quadlab serve` (with `serverArgs`) and chromium (shown with `--headed`). `name` is what the
+ * watchdog's FAIL line calls the program. Returns the suite:
+ *   {env, args, ARTIFACTS, check, results, port, base, browser, server, startServer, finish}
+ * `suite.server` is the running server; `suite.startServer()` starts it again on the same port
+ * (after a check killed it) and replaces `suite.server`. `finish(code)` closes the browser, stops
+ * the server, prints `N passed, M failed` and exits, non-zero on any failure (or when `code` is
+ * non-zero and no check failed).
+ */
+export async function startSuite({ name, log, watchdogS, serverArgs = [] }) {
+  const env = await setup(process.argv.slice(2));
+  const { args, ARTIFACTS } = env;
+  const { check, results } = runner(args.only);
+  const port = await freePort();
+  const serverLog = fs.createWriteStream(path.join(ARTIFACTS, log));
+  const suite = { env, args, ARTIFACTS, check, results, port, base: `http://127.0.0.1:${port}`, browser: null, server: null };
+
+  const watchdog = setTimeout(() => { console.log(`FAIL watchdog: ${name} took over ${watchdogS} s`); finish(1); }, watchdogS * 1000);
+  async function finish(code) {
+    clearTimeout(watchdog);
+    try { await suite.browser?.close(); } catch { /* ignore */ }
+    await stopServer(suite.server).catch(() => {});
+    const passed = results.filter((r) => r.ok).length;
+    const failed = results.length - passed + (code && results.every((r) => r.ok) ? 1 : 0);
+    console.log(`${passed} passed, ${failed} failed`);
+    process.exit(failed ? 1 : 0);
+  }
+  suite.finish = finish;
+  suite.startServer = async () => { suite.server = await startServer(env, port, serverLog, serverArgs); return suite.server; };
+
+  try {
+    await suite.startServer();
+  } catch (e) {
+    console.log(`FAIL server starts: ${e.message}`);
+    results.push({ name: 'server starts', ok: false });
+    await finish(1);
+  }
+  suite.browser = await env.chromium.launch({ executablePath: CHROMIUM, headless: !args.headed, args: CHROMIUM_ARGS });
+  return suite;
 }

@@ -5,45 +5,17 @@
 //        [--screenshot docs/screenshot.png] [--paper-screenshot docs/figures/paper-view.png] [--headed]
 //
 // Prints one line per check and a closing `N passed, M failed`; exits non-zero on failure.
-import fs from 'node:fs';
 import path from 'node:path';
 // Prerequisites, the server (its own --data folder, kept across the restarts of one run: the
 // restore offer after a restart is tested; removed at exit), fetch and the check runner: the
-// harness that ux.mjs and analysis.mjs use too.
-import { setup, freePort, startServer as harnessStart, stopServer, api, until, assert, runner, sleep, CHROMIUM, CHROMIUM_ARGS } from './harness.mjs';
+// harness that ux.mjs, access.mjs and analysis.mjs use too.
+import { startSuite, api, until, assert, sleep } from './harness.mjs';
 
 const SESSION = 'default';
-const env = await setup(process.argv.slice(2));
-const { args, ARTIFACTS, chromium } = env;
-const serverLog = fs.createWriteStream(path.join(ARTIFACTS, 'browser-server.log'));
-const startServer = (port) => harnessStart(env, port, serverLog);
-let server = null;
+const suite = await startSuite({ name: 'browser tests', log: 'browser-server.log', watchdogS: 280 });
+const { args, ARTIFACTS, check, port, base, browser, finish } = suite;
 const listOf = (d, k) => (Array.isArray(d) ? d : (d && Array.isArray(d[k]) ? d[k] : []));
-const { check, results } = runner(args.only);
 
-const port = await freePort();
-let browser = null;
-const watchdog = setTimeout(() => { console.log('FAIL watchdog: browser tests took over 280 s'); finish(1); }, 280000);
-
-async function finish(code) {
-  clearTimeout(watchdog);
-  try { await browser?.close(); } catch { /* ignore */ }
-  await stopServer(server).catch(() => {});
-  const passed = results.filter((r) => r.ok).length;
-  const failed = results.length - passed + (code && results.every((r) => r.ok) ? 1 : 0);
-  console.log(`${passed} passed, ${failed} failed`);
-  process.exit(failed ? 1 : 0);
-}
-
-try {
-  server = await startServer(port);
-} catch (e) {
-  results.push({ name: 'server starts', ok: false });
-  console.log(`FAIL server starts: ${e.message}`);
-  await finish(1);
-}
-
-browser = await chromium.launch({ executablePath: CHROMIUM, headless: !args.headed, args: CHROMIUM_ARGS });
 const context = await browser.newContext({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
 const page = await context.newPage();
 const consoleErrors = [];
@@ -55,7 +27,6 @@ page.on('console', (m) => {
   consoleErrors.push(text);
 });
 page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
-const base = `http://127.0.0.1:${port}`;
 const shot = (name) => page.screenshot({ path: path.join(ARTIFACTS, name) });
 const q = (fn, arg) => page.evaluate(fn, arg);
 
@@ -351,13 +322,13 @@ await check('the page reconnects after the server is killed and restarted on the
   await until('the page to show the patched value', async () => Math.abs((await shownOdd()) - odd) <= Math.abs(info.step) + 1e-9, 5000);
 
   expectNetworkErrors = true;
-  const killed = server;
+  const killed = suite.server;
   killed.kill('SIGKILL');
   await new Promise((r) => (killed.exitCode !== null || killed.signalCode !== null ? r() : killed.once('exit', r)));
   await until('the indicator to leave "live"', () => q(() => window.quadlab.connection !== 'live'), 6000);
   await shot('disconnected.png');
   const framesBefore = await q(() => window.quadlab.frames);
-  server = await startServer(port);
+  await suite.startServer();
   await until('the indicator to say live again', () => q(() => window.quadlab.connection === 'live'), 15000);
   await until('new frames', () => q((n) => window.quadlab.frames > n + 20, framesBefore), 8000);
   await until('params re-fetched after the reconnect', async () => Math.abs((await shownOdd()) - info.default) <= Math.abs(info.step) + 1e-9, 5000);
@@ -374,10 +345,10 @@ await check('after a restart the page offers the gains from before it, in one cl
     try { return (await api(port, 'GET', '/api/gainsets/autosave:default')).params[K1] === 9.3; } catch { return false; }
   }, 5000);
   expectNetworkErrors = true;
-  const killed = server;
+  const killed = suite.server;
   killed.kill('SIGKILL');
   await new Promise((r) => (killed.exitCode !== null || killed.signalCode !== null ? r() : killed.once('exit', r)));
-  server = await startServer(port);
+  await suite.startServer();
   await page.reload({ waitUntil: 'load' });
   await until('live', () => q(() => window.quadlab?.connection === 'live'), 15000);
   expectNetworkErrors = false;

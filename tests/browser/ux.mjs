@@ -9,36 +9,10 @@
 import { execFile } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
-import { setup, freePort, startServer, stopServer, api, until, assert, runner, sleep, CHROMIUM, CHROMIUM_ARGS } from './harness.mjs';
+import { startSuite, api, until, assert, sleep } from './harness.mjs';
 
-const env = await setup(process.argv.slice(2));
-const { args, ARTIFACTS } = env;
-const { check, results } = runner(args.only);
-const port = await freePort();
-const base = `http://127.0.0.1:${port}`;
-const log = fs.createWriteStream(path.join(ARTIFACTS, 'browser-ux-server.log'));
-let server = null;
-let browser = null;
-
-const watchdog = setTimeout(() => { console.log('FAIL watchdog: browser ux tests took over 600 s'); finish(1); }, 600000);
-async function finish(code) {
-  clearTimeout(watchdog);
-  try { await browser?.close(); } catch { /* ignore */ }
-  await stopServer(server).catch(() => {});
-  const passed = results.filter((r) => r.ok).length;
-  const failed = results.length - passed + (code && results.every((r) => r.ok) ? 1 : 0);
-  console.log(`${passed} passed, ${failed} failed`);
-  process.exit(failed ? 1 : 0);
-}
-
-try {
-  server = await startServer(env, port, log);
-} catch (e) {
-  console.log(`FAIL server starts: ${e.message}`);
-  results.push({ name: 'server starts', ok: false });
-  await finish(1);
-}
-browser = await env.chromium.launch({ executablePath: CHROMIUM, headless: !args.headed, args: CHROMIUM_ARGS });
+const suite = await startSuite({ name: 'browser ux tests', log: 'browser-ux-server.log', watchdogS: 600 });
+const { env, ARTIFACTS, check, port, base, browser, finish } = suite;
 
 const params = async (s) => api(port, 'GET', `/api/sessions/${s}/params`);
 const paramValue = async (s, key) => (await params(s)).find((p) => p.key === key).value;
@@ -550,7 +524,7 @@ await check('5 offline and restart: the header says offline, a gain edit says th
     const inst1 = (await api(port, 'GET', '/api/health')).instance;
     assert(typeof inst1 === 'string' && inst1.length >= 8, `GET /api/health has no instance id: ${inst1}`);
     page.expectNetworkErrors = true;
-    const killed = server;
+    const killed = suite.server;
     killed.kill('SIGKILL');
     await new Promise((r) => (killed.exitCode !== null || killed.signalCode !== null ? r() : killed.once('exit', r)));
     await until('the header to say offline', () => q(() => document.getElementById('ro-status').textContent === 'offline'
@@ -564,7 +538,7 @@ await check('5 offline and restart: the header says offline, a gain edit says th
     assert(/k1 \(NLSEF\)/.test(t) && /unreachable/.test(t) && !/read param/i.test(t), `toast: ${t}`);
     await until('the box to show the value in force again', async () => (await page.inputValue(box)) === '6', 3000);
 
-    server = await startServer(env, port, log);
+    await suite.startServer();
     const inst2 = (await api(port, 'GET', '/api/health')).instance;
     assert(inst2 && inst2 !== inst1, `instance id ${inst1} -> ${inst2}`);
     await until('live again', () => q(() => window.quadlab.connection === 'live'), 15000);
