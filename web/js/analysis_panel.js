@@ -10,11 +10,12 @@
 import uPlot from 'uplot';
 import { vehicleColor } from './colors.js';
 import { el } from './dom.js';
+import { fmt } from './units.js';
+import { AXIS_STROKE, TICK_STROKE } from './plots.js';
+import { axisName } from './labels.js';
 
 const DEBOUNCE_MS = 200;
-const LOOPS = [
-  ['roll', 'φ roll'], ['pitch', 'θ pitch'], ['yaw', 'ψ yaw'], ['x', 'x'], ['y', 'y'], ['z', 'z'],
-];
+const LOOPS = ['roll', 'pitch', 'yaw', 'x', 'y', 'z'].map((a) => [a, axisName(a)]);
 const COLS = [
   ['gain_margin_db', 'GM dB', 'gain margin: how far the loop gain may rise (null: no phase crossover below 0 dB)'],
   ['gain_margin_low_db', 'GM↓ dB', 'gain-reduction margin of a conditionally stable loop: how far the gain may fall'],
@@ -23,7 +24,7 @@ const COLS = [
   ['ms', 'Ms', 'sensitivity peak max |1/(1+L)|'],
 ];
 
-const num = (v, p = 3) => (typeof v === 'number' && Number.isFinite(v) ? Number(v.toPrecision(p)).toString() : '–');
+const num = (v, p = 3) => fmt(v, p, { exponent: false });
 /** Signed log scale of the pole map: 0 stays 0, decades are equally spaced. */
 const slog = (v) => Math.sign(v) * Math.log10(1 + Math.abs(v));
 
@@ -190,8 +191,9 @@ export class AnalysisPanel {
     const series = [{}, ...curves.map(({ v }) => ({ label: `${v.controller}#${v.index}`, stroke: v.color, width: 1.5 }))];
     const xs = { x: { time: false, distr: 3, log: 10 } };
     const axes = (yl) => [
-      { label: 'ω (rad/s)', stroke: '#8a95a3', grid: { stroke: '#2a313b' }, ticks: { stroke: '#2a313b' }, size: 34 },
-      { label: yl, stroke: '#8a95a3', grid: { stroke: '#2a313b' }, ticks: { stroke: '#2a313b' }, size: 48 },
+      // The live plots' colours; the grid here is drawn in their tick colour.
+      { label: 'ω (rad/s)', stroke: AXIS_STROKE, grid: { stroke: TICK_STROKE }, ticks: { stroke: TICK_STROKE }, size: 34 },
+      { label: yl, stroke: AXIS_STROKE, grid: { stroke: TICK_STROKE }, ticks: { stroke: TICK_STROKE }, size: 48 },
     ];
     const loop = this.kind === 'loop';
     const title = loop ? `L(jω) ${this.loop}` : `disturbance → ${this.loop}`;

@@ -6,8 +6,9 @@
 // one Undo in the Tune tab reverts it (a drag merges into one change, as any slider's).
 import { fmt } from './units.js';
 import { el } from './dom.js';
+import { axisName } from './labels.js';
 
-const AXES = [['roll', 'φ roll'], ['pitch', 'θ pitch'], ['yaw', 'ψ yaw']];
+const AXES = ['roll', 'pitch', 'yaw'].map((a) => [a, axisName(a)]);
 const FIELDS = [['wo', 'ωo', 'observer bandwidth'], ['wc', 'ωc', 'controller bandwidth']];
 const TUNABLE = ['pid-adrc', 'ladrc'];
 const LABEL = { 'pid-adrc': 'ADRC (pid-adrc, fal linear-zone equivalent)', ladrc: 'LADRC' };

@@ -1,8 +1,9 @@
 // Disturbance palette: steps, gusts, impulses, white noise and Dryden turbulence, sent as
 // disturbance specs (docs/api.md) to POST .../disturbances; the active list comes from frames.
 import { fmt, parseNumber } from './units.js';
+import { elProps as el } from './dom.js';
+import { SYM } from './labels.js';
 
-const SYM = { x: 'x', y: 'y', z: 'z', roll: 'φ', pitch: 'θ', yaw: 'ψ' };
 const UNIT = { x: 'm/s²', y: 'm/s²', z: 'm/s²', roll: 'rad/s²', pitch: 'rad/s²', yaw: 'rad/s²' };
 // An impulse is a velocity change, not an acceleration.
 const DV_UNIT = { x: 'm/s', y: 'm/s', z: 'm/s', roll: 'rad/s', pitch: 'rad/s', yaw: 'rad/s' };
@@ -10,16 +11,6 @@ const PAST_MAX = 5;
 const ATT = ['roll', 'pitch', 'yaw'];
 const POS = ['x', 'y', 'z'];
 
-function el(tag, props = {}, ...kids) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(props)) {
-    if (k === 'dataset') Object.assign(e.dataset, v);
-    else if (k in e) e[k] = v;
-    else e.setAttribute(k, v);
-  }
-  e.append(...kids);
-  return e;
-}
 function num(id, label, value, step, unit, extra = {}) {
   const input = el('input', { type: 'text', id, value: String(value), inputMode: 'decimal', autocomplete: 'off', className: 'num', ...extra });
   input.dataset.label = label;

@@ -3,9 +3,8 @@
 // the angle.
 import { RAD2DEG, ANGLE_AXES } from './units.js';
 import { vehicleColor } from './colors.js';
+import { AXES, SYM } from './labels.js';
 
-const AXES = ['x', 'y', 'z', 'roll', 'pitch', 'yaw'];
-const SYM = { x: 'x', y: 'y', z: 'z', roll: 'φ', pitch: 'θ', yaw: 'ψ' };
 // [key, row label, title, scales with the angle]
 export const ROWS = [
   ['rise_time', 'rise s', 'rise time 10–90 % (s)', false],

@@ -3,19 +3,19 @@
 // Fig. 3–10 (docs/paper-reproduction.md, scripts/paper_figures.py) beside a metrics table per
 // experiment. Batch runs only: the live session is never touched.
 import uPlot from 'uplot';
-import { axisOpts, padRange, MIN_SPAN, DEG_COLUMNS, DASH_REF } from './plots.js';
+import { axisOpts, timeAxisOpts, padRange, MIN_SPAN, DEG_COLUMNS, DASH_REF } from './plots.js';
 import { vehicleColor } from './colors.js';
 import { RAD2DEG, ANGLE_AXES } from './units.js';
 import { ROWS as METRIC_ROWS, DISTURBANCE_ROWS, cell } from './metrics_table.js';
 import { SweepPanel } from './sweep_panel.js';
+import { elProps as el } from './dom.js';
+import { AXES, SYM } from './labels.js';
 
 const CONTROLLERS = ['pid-adrc', 'smc'];
 const LABEL = { 'pid-adrc': 'PID/ADRC', smc: 'SMC' };
 const DURATION = 20;  // s, the paper's plots
 const DEG = new Set(DEG_COLUMNS);
 const REF_COLOR = '#c9d1db';
-const SYM = { x: 'x', y: 'y', z: 'z', roll: 'φ', pitch: 'θ', yaw: 'ψ' };
-const AXES = ['x', 'y', 'z', 'roll', 'pitch', 'yaw'];
 const PANEL_H = 128;  // px per sub-plot
 
 const EXPERIMENTS = [
@@ -107,18 +107,6 @@ const FIGURES = [
 // The metrics of the table: [key, label, title, scales with the angle] from the live table.
 const metricRow = (key) => [...METRIC_ROWS, ...DISTURBANCE_ROWS].find((r) => r[0] === key);
 const TILT = ['max_tilt', 'tilt °', 'max |roll|, max |pitch| over the run (°), from the series', false];
-
-function el(tag, props = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(props)) {
-    if (k === 'class') e.className = v;
-    else if (k === 'dataset') Object.assign(e.dataset, v);
-    else if (k in e) e[k] = v;
-    else e.setAttribute(k, v);
-  }
-  e.append(...children);
-  return e;
-}
 
 /** A readable message for a failed request (ApiError from api.js, or a network failure). */
 function describeError(e) {
@@ -261,8 +249,7 @@ export class PaperView {
             [p.scale]: { auto: true, range: (u, min, max) => padRange(min, max, MIN_SPAN[p.scale] || 0.1) },
           },
           axes: [
-            { ...axisOpts('x', k === def.panels.length - 1 ? 't s' : null, 2), size: k === def.panels.length - 1 ? 34 : 22,
-              grid: { show: true, stroke: '#222931', width: 1 } },
+            timeAxisOpts(k === def.panels.length - 1 ? 't s' : null, k === def.panels.length - 1 ? 34 : 22),
             axisOpts(p.scale, p.yLabel, 3),
           ],
           series: [{}, ...p.lines.map((l) => ({

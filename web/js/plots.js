@@ -4,10 +4,10 @@ import uPlot from 'uplot';
 import { SeriesBuffer } from './series_buffer.js';
 import { INPUT_COLOR, vehicleColor } from './colors.js';
 import { RAD2DEG } from './units.js';
+import { SYM } from './labels.js';
 
 const AXES3 = ['roll', 'pitch', 'yaw'];
 const RATE_OF = { roll: 'p', pitch: 'q', yaw: 'r' };
-const SYM = { roll: 'φ', pitch: 'θ', yaw: 'ψ', x: 'x', y: 'y', z: 'z' };
 
 /** Columns the page keeps (docs/api.md series columns) and their display scale. */
 const COLUMNS = [
@@ -30,11 +30,21 @@ const DASH_CMP = [2, 3];
 const AXIS_DASH = { x: undefined, y: [7, 4], z: [1.5, 3], roll: undefined, pitch: [7, 4], yaw: [1.5, 3] };
 const REF_COLOR = '#8a95a3';
 
+// The uPlot axis style of every plot: label and tick-value colour, grid lines, tick marks.
+const AXIS_STROKE = '#8a95a3';
+const GRID_STROKE = '#222931';
+const TICK_STROKE = '#2a313b';
+
 function axisOpts(scale, label, side = 3) {
   return {
     scale, label, side, size: 46, labelSize: 14, labelFont: '11px system-ui', font: '10px ui-monospace, monospace',
-    stroke: '#8a95a3', grid: { show: side === 3, stroke: '#222931', width: 1 }, ticks: { stroke: '#2a313b', width: 1 },
+    stroke: AXIS_STROKE, grid: { show: side === 3, stroke: GRID_STROKE, width: 1 }, ticks: { stroke: TICK_STROKE, width: 1 },
   };
+}
+
+/** The time axis under a plot (`size` px tall), its vertical grid lines shown. */
+function timeAxisOpts(label, size) {
+  return { ...axisOpts('x', label, 2), size, grid: { show: true, stroke: GRID_STROKE, width: 1 } };
 }
 
 /** Position / attitude of every vehicle: colour per vehicle (the 3D view's), dash per axis. */
@@ -242,7 +252,7 @@ export class Plots {
 
       const p = { def, series, el, body, empty, note, legend, hasData: false, ext: {} };
       const scales = { x: { time: false, range: () => this.xRange() } };
-      const axes = [{ ...axisOpts('x', null, 2), size: 22, grid: { show: true, stroke: '#222931', width: 1 } }];
+      const axes = [timeAxisOpts(null, 22)];
       def.scales.forEach(([key, label], k) => {
         // The y ranges are computed here from the samples in view (render()), not by uPlot.
         scales[key] = { auto: true, range: () => (p.ext[key] ? [...p.ext[key]] : padRange(null, null, MIN_SPAN[key] || 0.1)) };
@@ -473,4 +483,4 @@ function alignZeros(a, b) {
   }
 }
 
-export { PLOTS, COLUMNS, DEG_COLUMNS, axisOpts, padRange, yRanges, alignZeros, MIN_SPAN, DASH_REF, DASH_CMP, AXIS_DASH, lineKey };
+export { PLOTS, COLUMNS, DEG_COLUMNS, AXIS_STROKE, TICK_STROKE, axisOpts, timeAxisOpts, padRange, yRanges, alignZeros, MIN_SPAN, DASH_REF, DASH_CMP, AXIS_DASH, lineKey };

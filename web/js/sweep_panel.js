@@ -3,11 +3,12 @@
 // on all the server's cores), drawn as percentile envelopes — the p5–p95 band and the median —
 // of x, y, z, roll, pitch, yaw, beside the summary table (p5 / p50 / p95 of the main metrics).
 import uPlot from 'uplot';
-import { axisOpts, padRange, MIN_SPAN } from './plots.js';
+import { axisOpts, timeAxisOpts, padRange, MIN_SPAN } from './plots.js';
 import { vehicleColor } from './colors.js';
 import { RAD2DEG, ANGLE_AXES } from './units.js';
+import { elProps as el } from './dom.js';
+import { AXES, axisName } from './labels.js';
 
-const AXES = ['x', 'y', 'z', 'roll', 'pitch', 'yaw'];
 const LABEL = { x: 'x m', y: 'y m', z: 'z m', roll: 'φ °', pitch: 'θ °', yaw: 'ψ °' };
 // The server summarises the counterfactual peak_deviation / recovery_time when the sweep asked
 // for them, else the onset-relative figures: show whichever came.
@@ -19,26 +20,14 @@ const METRIC_NAME = {
   recovery_time: 'recovery time s', onset_peak_deviation: 'peak deviation (from onset)',
   onset_recovery_time: 'recovery time s (from onset)',
 };
-const AXIS_NAME = { x: 'x', y: 'y', z: 'z', roll: 'φ roll', pitch: 'θ pitch', yaw: 'ψ yaw' };
 const PANEL_H = 140;
-
-function el(tag, props = {}, ...children) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(props)) {
-    if (k === 'class') e.className = v;
-    else if (k === 'dataset') Object.assign(e.dataset, v);
-    else if (k in e) e[k] = v;
-    else e.setAttribute(k, v);
-  }
-  e.append(...children);
-  return e;
-}
 
 function num(id, value, min, max, step, title) {
   return el('input', { type: 'number', id, value: String(value), min: String(min), max: String(max), step: String(step), title });
 }
 
-const fmt = (v) => (v === null || v === undefined || !Number.isFinite(v) ? '–' : Math.abs(v) >= 100 ? v.toFixed(0) : v.toPrecision(3));
+// The summary table's figures; not units.fmt: trailing zeros kept (1.50), whole numbers from 100 on.
+const summaryFmt = (v) => (v === null || v === undefined || !Number.isFinite(v) ? '–' : Math.abs(v) >= 100 ? v.toFixed(0) : v.toPrecision(3));
 
 export class SweepPanel {
   constructor(api) {
@@ -100,7 +89,7 @@ export class SweepPanel {
         legend: { show: false },
         scales: { x: { time: false }, [scale]: { auto: true, range: (u, min, max) => padRange(min, max, MIN_SPAN[scale] || 0.1) } },
         // Small panels: y ticks every ~18 px, so an attitude panel gets more than one or two.
-        axes: [{ ...axisOpts('x', 't s', 2), size: 30, grid: { show: true, stroke: '#222931', width: 1 } }, { ...axisOpts(scale, LABEL[a], 3), space: 18 }],
+        axes: [timeAxisOpts('t s', 30), { ...axisOpts(scale, LABEL[a], 3), space: 18 }],
         // The band is drawn opaque enough, and its edges as lines, to be seen even when the
         // members hardly differ (N = 8); the median is drawn on top in a contrasting white.
         series: [{},
@@ -198,8 +187,8 @@ export class SweepPanel {
       for (const r of rows.filter((x) => x.metric === m)) {
         const k = ANGLE_AXES.has(r.axis) && m !== 'settling_time' && !m.endsWith('recovery_time') && m !== 'overshoot' ? RAD2DEG : 1;
         body.append(el('tr', { dataset: { metric: m, axis: r.axis } },
-          el('th', { scope: 'row', textContent: METRIC_NAME[m] || m.replace(/_/g, ' '), title: m }), el('td', { textContent: AXIS_NAME[r.axis] || r.axis }),
-          ...['p5', 'p50', 'p95'].map((q) => el('td', { textContent: fmt(r[q] === null ? null : r[q] * k) }))));
+          el('th', { scope: 'row', textContent: METRIC_NAME[m] || m.replace(/_/g, ' '), title: m }), el('td', { textContent: axisName(r.axis) }),
+          ...['p5', 'p50', 'p95'].map((q) => el('td', { textContent: summaryFmt(r[q] === null ? null : r[q] * k) }))));
       }
     }
     this.table.replaceChildren(el('thead', {}, head), body);

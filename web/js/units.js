@@ -16,11 +16,16 @@ export function displayUnit(wireUnit) {
 
 export const ANGLE_AXES = new Set(['roll', 'pitch', 'yaw']);
 
-/** Compact number for tables and readouts; `null`/undefined prints as an en dash. */
-export function fmt(v, digits = 3) {
+/**
+ * Compact number for tables and readouts: `digits` significant digits, trailing zeros dropped;
+ * `null`/undefined (anything not a finite number) prints as an en dash. Below 1e-3 and from 1e5
+ * on it is an exponent (2.50e+5), unless `exponent: false` (the analysis panel's and the
+ * workbench's figures).
+ */
+export function fmt(v, digits = 3, { exponent = true } = {}) {
   if (v === null || v === undefined || !Number.isFinite(v)) return '–';
   const a = Math.abs(v);
-  if (a !== 0 && (a >= 1e5 || a < 1e-3)) return v.toExponential(2);
+  if (exponent && a !== 0 && (a >= 1e5 || a < 1e-3)) return v.toExponential(2);
   return Number(v.toPrecision(digits)).toString();
 }
 

@@ -6,9 +6,10 @@
 // `params` event, as with any change.
 import uPlot from 'uplot';
 import { el } from './dom.js';
+import { fmt } from './units.js';
 
 
-const num = (v) => (typeof v === 'number' && Number.isFinite(v) ? Number(v.toPrecision(4)).toString() : '–');
+const num = (v) => fmt(v, 4, { exponent: false });
 const NAME_RE = /^[A-Za-z0-9 _.-]{1,64}$/;
 // Lower is better for every metric the server reports (errors, times, overshoot, effort).
 const COMPARE_METRICS = ['rise_time', 'settling_time', 'overshoot', 'steady_state_error', 'iae', 'tv', 'effort',
