@@ -73,55 +73,6 @@ const std::string& PlaceholderPage() {
   return page;
 }
 
-Result<std::vector<SeriesResult>> RunSimulate(const SimulateSpec& spec, BatchMeta* meta,
-                                              const CancelFlag* cancel) {
-  auto built = BuildSimulation(spec.config, spec.params);
-  if (!built) return built.error();
-  Simulation& sim = *built.value();
-  for (const auto& d : spec.disturbances) sim.disturbances().Add(d);
-  if (spec.reference) {
-    const Reference r = ApplyReferencePatch(sim.CurrentReference(), *spec.reference);
-    ReferenceTrajectory traj;
-    traj.x = r.x;
-    traj.y = r.y;
-    traj.z = r.z;
-    traj.yaw = r.yaw;
-    sim.SetReference(traj);
-  }
-  auto runs = RunBatch(sim, spec.duration, true, cancel);
-  if (meta) *meta = MetaOf(sim, spec.duration);
-  return runs;
-}
-
-Result<Json> RunSimulateSweep(const SimulateSpec& spec, unsigned threads,
-                              const CancelFlag* cancel) {
-  if (!spec.sweep) return MakeError(422, "invalid", "no sweep in the request", "sweep");
-  const SweepRequest& w = *spec.sweep;
-  {
-    Params check;  // the common parameters: unknown keys, types and ranges in one 422
-    if (auto e = ApplyPatchRequest(check, spec.params)) return *e;
-  }
-  SweepSpec s;
-  s.config = spec.config;
-  s.duration = spec.duration;
-  s.params = spec.params.values;
-  s.disturbances = spec.disturbances;
-  s.param_sets = w.param_sets;
-  s.seeds = w.seeds;
-  s.ranges = UncertaintyRanges{w.mass, w.inertia, w.drag, w.disturbance};
-  s.envelope_period = w.envelope_period;
-  s.counterfactual = w.counterfactual;
-  s.envelope_columns = w.envelope_columns;
-  if (const std::string e = ValidateSweep(s); !e.empty())
-    return MakeError(422, "invalid", "sweep: " + e, "sweep");
-  try {
-    const auto members = RunSweepParallel(s, threads, cancel);
-    return SweepToJson(s, members, ComputeEnvelope(s, members));
-  } catch (const std::invalid_argument& e) {
-    return MakeError(422, "invalid", std::string("sweep: ") + e.what(), "sweep");
-  }
-}
-
 namespace {
 /// 16 hex digits from the OS's random source and the clock (a server restart gives a new one).
 std::string NewInstanceId() {
@@ -556,14 +507,15 @@ void Api::BuildRoutes() {
         if (fmt.value() == "csv")
           return ErrorResponse(MakeError(
               422, "invalid", "format=csv is not available for a sweep (JSON only)", "format"));
-        Result<Json> out = MakeError(500, "internal", "internal error");
+        Result<SweepOutcome> out = MakeError(500, "internal", "internal error");
         try {
           out = RunSimulateSweep(spec.value(), 0, q.cancel);
         } catch (const RunCancelled&) {
           return cancelled();
         }
         if (!out) return ErrorResponse(out.error());
-        return JsonResponse(200, out.value());
+        const SweepOutcome& o = out.value();
+        return JsonResponse(200, SweepToJson(o.spec, o.members, o.envelope));
       }
       BatchMeta meta;
       Result<std::vector<SeriesResult>> runs = MakeError(500, "internal", "internal error");

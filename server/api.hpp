@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "auth.hpp"
+#include "batch.hpp"  // RunSimulate, RunSimulateSweep: the batch path
 #include "codec.hpp"
 #include "gainset_store.hpp"
 #include "session.hpp"
@@ -67,12 +68,6 @@ struct Route {
   std::function<ApiResponse(const ApiRequest&)> handler;
 };
 
-/// POST /api/simulate with a "sweep" member: every member on `threads` threads (0: all
-/// cores), answered as SweepToJson (server/sweep_runner.hpp); 422 if the sweep is invalid.
-/// Throws RunCancelled (sim.hpp) when `cancel` is set.
-Result<Json> RunSimulateSweep(const SimulateSpec& spec, unsigned threads = 0,
-                              const CancelFlag* cancel = nullptr);
-
 struct ApiOptions {
   std::size_t max_concurrent_batches{2};  // POST /api/simulate running at once
   std::string version{"0.0.0"};
@@ -112,11 +107,6 @@ class Api {
   std::atomic<std::size_t> active_batches_{0};
   std::shared_ptr<GainSetStore> store_;
 };
-
-/// Runs a decoded batch request through the core (same code path as `quadlab run`).
-/// Throws RunCancelled (sim.hpp) when `cancel` is set.
-Result<std::vector<SeriesResult>> RunSimulate(const SimulateSpec& spec, BatchMeta* meta,
-                                              const CancelFlag* cancel = nullptr);
 
 /// The OpenAPI 3.0 document for a route table.
 Json BuildOpenApi(const std::vector<Route>& routes, const std::string& version);

@@ -6,7 +6,8 @@
 #include <regex>
 #include <set>
 
-#include "sweep.hpp"  // SweepSteps
+#include "simulate_fields.hpp"  // SimulateFields: the ranges of the batch request
+#include "sweep.hpp"            // SweepSteps
 
 namespace quadlab {
 
@@ -886,17 +887,24 @@ Result<SweepRequest> DecodeSweepJson(const Json& j, const SimulateSpec& s,
   if (seeds) w.seeds = static_cast<std::size_t>(*seeds);
   if (auto it = j.find("uncertainty"); it != j.end()) {
     if (!it->is_object()) return BadType("sweep.uncertainty", "an object");
-    if (auto e = CheckKeys(*it, "sweep.uncertainty", {"mass", "inertia", "drag", "disturbance"}))
-      return *e;
-    std::optional<double> v;
-    double* dst[] = {&w.mass, &w.inertia, &w.drag, &w.disturbance};
-    const char* names[] = {"mass", "inertia", "drag", "disturbance"};
-    for (int k = 0; k < 4; ++k) {
-      v.reset();
-      if (auto e = ReadNumber(*it, "sweep.uncertainty", names[k], 0, 0.5, v)) return *e;
-      if (v) *dst[k] = *v;
+    for (auto u = it->begin(); u != it->end(); ++u) {
+      bool known = false;
+      for (const UncertaintyField& f : kUncertaintyFields) known = known || u.key() == f.name;
+      if (!known) {
+        std::vector<std::string> names;
+        for (const UncertaintyField& f : kUncertaintyFields) names.emplace_back(f.name);
+        const std::string f = "sweep.uncertainty." + u.key();
+        return MakeError(400, "bad_request",
+                         "unknown field '" + f + "' (allowed: " + Join(names) + ")", f);
+      }
     }
-    if (w.seeds == 0 && (w.mass > 0 || w.inertia > 0 || w.drag > 0 || w.disturbance > 0))
+    const SimulateField& f = SimulateFieldAt("sweep.uncertainty");
+    for (const UncertaintyField& u : kUncertaintyFields) {
+      std::optional<double> v;
+      if (auto e = ReadNumber(*it, "sweep.uncertainty", u.name, f.lo, f.hi, v)) return *e;
+      if (v) w.ranges.*u.member = *v;
+    }
+    if (w.seeds == 0 && w.ranges.any())
       return MakeError(422, "invalid", "sweep.uncertainty needs sweep.seeds >= 1", "sweep.seeds");
   }
   if (w.param_sets.empty() && w.seeds == 0)
@@ -983,9 +991,10 @@ Result<SimulateSpec> DecodeSimulateSpec(std::string_view body, const DecodeLimit
     if (auto e = ReadUnsigned(j, "", "seed", 0, UINT64_MAX, seed)) return *e;
     if (seed) s.config.seed = *seed;
     std::optional<double> dt, sp, duration;
-    if (auto e = ReadNumber(j, "", "dt", 1e-4, 0.01, dt)) return *e;
+    const SimulateField &fdt = SimulateFieldAt("dt"), &fsp = SimulateFieldAt("sample_period");
+    if (auto e = ReadNumber(j, "", "dt", fdt.lo, fdt.hi, dt)) return *e;
     if (dt) s.config.dt = *dt;
-    if (auto e = ReadNumber(j, "", "sample_period", 1e-4, 1.0, sp)) return *e;
+    if (auto e = ReadNumber(j, "", "sample_period", fsp.lo, fsp.hi, sp)) return *e;
     if (sp) s.config.sample_period = *sp;
     const double ratio = s.config.sample_period / s.config.dt;
     if (ratio < 1 - 1e-9 || std::fabs(ratio - std::round(ratio)) > 1e-6 * ratio) {

@@ -20,6 +20,7 @@
 #include "params.hpp"
 #include "scenario.hpp"
 #include "sim.hpp"
+#include "sweep.hpp"
 
 namespace quadlab {
 
@@ -216,7 +217,7 @@ Result<SessionSpec> DecodeSessionSpec(std::string_view body, const DecodeLimits&
 struct SweepRequest {
   std::vector<std::vector<std::pair<std::string, double>>> param_sets;
   std::size_t seeds{0};
-  double mass{0}, inertia{0}, drag{0}, disturbance{0};  // relative half-widths
+  UncertaintyRanges ranges;  // relative half-widths (kUncertaintyFields)
   double envelope_period{0.1};
   std::vector<std::string> envelope_columns{"x", "y", "z", "roll", "pitch", "yaw"};
   bool counterfactual{false};  // counterfactual disturbance metrics per member (twice the cost)

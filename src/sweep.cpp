@@ -43,7 +43,8 @@ std::string ValidateSweep(const SweepSpec& s) {
       return "seed + seeds - 1 exceeds 2^64 - 1 (the member seeds would wrap)";
     const double r[] = {s.ranges.mass, s.ranges.inertia, s.ranges.drag, s.ranges.disturbance};
     for (double w : r)
-      if (!std::isfinite(w) || w < 0 || w > 0.5) return "uncertainty ranges must be in [0, 0.5]";
+      if (!std::isfinite(w) || w < 0 || w > kMaxUncertainty)
+        return "uncertainty ranges must be in [0, 0.5]";
     if (PeriodSteps(s.envelope_period, s.config.sample_period) < 0)
       return "envelope_period must be a positive multiple of sample_period";
     const auto& cols = SampleColumns();

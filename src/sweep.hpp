@@ -23,7 +23,21 @@ using ParamPatch = std::vector<std::pair<std::string, double>>;
 /// magnitude x (1 + U(-w, w)).
 struct UncertaintyRanges {
   double mass{0}, inertia{0}, drag{0}, disturbance{0};
+  bool any() const { return mass > 0 || inertia > 0 || drag > 0 || disturbance > 0; }
 };
+/// The names of the half-widths (the wire format's and the command line's), in this order.
+struct UncertaintyField {
+  const char* name;
+  double UncertaintyRanges::*member;
+};
+inline constexpr std::array<UncertaintyField, 4> kUncertaintyFields = {{
+    {"mass", &UncertaintyRanges::mass},
+    {"inertia", &UncertaintyRanges::inertia},
+    {"drag", &UncertaintyRanges::drag},
+    {"disturbance", &UncertaintyRanges::disturbance},
+}};
+/// The largest half-width (a draw keeps every true value positive).
+inline constexpr double kMaxUncertainty = 0.5;
 
 struct SweepSpec {
   SimConfig config;                           // scenario, controllers, base seed, dt, sample period

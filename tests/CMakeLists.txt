@@ -80,7 +80,7 @@ if(QUADLAB_FUZZ)
   set(FUZZ_CORE_SOURCES ${QUADLAB_CORE_SOURCES})
   list(REMOVE_ITEM FUZZ_CORE_SOURCES ${CMAKE_SOURCE_DIR}/src/analysis.cpp)
   add_executable(decode_fuzz fuzz/decode_fuzz.cpp ${CMAKE_SOURCE_DIR}/server/codec.cpp
-                             ${FUZZ_CORE_SOURCES})
+                             ${CMAKE_SOURCE_DIR}/server/simulate_fields.cpp ${FUZZ_CORE_SOURCES})
   target_include_directories(decode_fuzz PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/server)
   target_link_libraries(decode_fuzz PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
   target_compile_options(decode_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
