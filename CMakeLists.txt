@@ -71,6 +71,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(SQLite3 REQUIRED)  # Debian libsqlite3-dev: the gain-set store (server/store/)
+find_package(CLI11 CONFIG REQUIRED)  # Debian libcli11-dev: the flags of `quadlab run`
 find_package(httplib CONFIG QUIET)
 if(NOT TARGET httplib::httplib)
   find_package(PkgConfig REQUIRED)
@@ -106,6 +107,8 @@ target_compile_definitions(quadlab_server PUBLIC QUADLAB_VERSION="${PROJECT_VERS
                                                  QUADLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(quadlab_server PUBLIC quadlab_core nlohmann_json::nlohmann_json
                                             httplib::httplib Threads::Threads SQLite::SQLite3)
+# CLI11 (Debian's libcli11-dev, header-only): the flags of `quadlab run`, in cli_run.cpp only.
+target_link_libraries(quadlab_server PRIVATE CLI11::CLI11)
 quadlab_sanitize(quadlab_server)
 
 add_executable(quadlab server/main.cpp)

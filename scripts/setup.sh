@@ -11,7 +11,7 @@ WITH_TEST=0
 [[ "${1:-}" == "--test" ]] && WITH_TEST=1
 
 PKGS=(cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev libcpp-httplib-dev
-      libgtest-dev libbenchmark-dev libsqlite3-dev)
+      libgtest-dev libbenchmark-dev libsqlite3-dev libcli11-dev)
 if [[ $WITH_TEST == 1 ]]; then
   PKGS+=(chromium clang libclang-rt-14-dev python3)
 fi

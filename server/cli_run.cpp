@@ -1,20 +1,29 @@
-// `quadlab run`: the headless runner. The same core and codec as the server's /api/simulate;
-// writes the series as CSV or JSON and prints a metrics table.
+// `quadlab run`: the headless runner. Its flags come from the batch request's one description
+// (simulate_fields.hpp) through CLI11; they make the JSON body of POST /api/simulate, which the
+// same decoder reads and the same batch path runs (batch.hpp). Writes the series as CSV or
+// JSON and prints a metrics table.
 #include "cli_run.hpp"
 
 #include <signal.h>
 
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
+#include "batch.hpp"
 #include "codec.hpp"
+#include "format.hpp"
 #include "gainset.hpp"
 #include "gainset_store.hpp"
 #include "sim.hpp"
@@ -28,50 +37,22 @@ struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-constexpr const char* kRunHelp =
-    R"(usage: quadlab run [options]
-
-Runs a scenario headless, faster than real time, and prints a metrics table.
-
-  --scenario ID          scenario preset (default paper-4.1; --list shows them)
-  --controllers A,B      controllers, one vehicle each: pid-adrc, smc, pid, ladrc
-                         (default pid-adrc)
-  --duration S           simulated seconds (default: the scenario's)
-  --seed N               seed of every random disturbance (default 1)
-  --dt S                 physics step (default 0.001)
-  --sample-period S      recording period, a multiple of dt (default 0.01)
-  --set KEY=VALUE        change a parameter (repeatable; see GET /api/sessions/default/params)
-  --disturbance JSON     add a disturbance, e.g. '{"kind":"step","channel":"roll","start":5}'
-                         (repeatable; the spec of docs/api.md)
-  --format csv|json      series format (default: from --out's extension, else csv)
-  --out FILE             write the series there ("-": standard output; the table then goes
-                         to standard error)
-  --gainset NAME         fly a saved gain set (every controller key; --set still applies
-                         after it); see `quadlab gainset list`
-  --data DIR             data folder of the gain sets (default $XDG_DATA_HOME/quadlab,
-                         else ~/.local/share/quadlab)
-  --quiet                no metrics table
-  --list                 list scenarios and controllers
-
-Sweeps and Monte Carlo (many runs on all cores; the output is JSON: per-run metrics, their
-percentiles, and percentile envelopes of x, y, z, roll, pitch, yaw):
-  --sweep KEY=V1,V2,...  one run per value (repeatable: the Cartesian product)
-  --seeds N              N runs per parameter set, seeds seed, seed+1, ...
-  --uncertainty SPEC     relative half-widths drawn per run, e.g.
-                         mass=0.1,inertia=0.2,drag=0.5,disturbance=0.2 (each in [0, 0.5])
-  --threads N            worker threads (default: all cores)
-  --counterfactual       also run each member without its last disturbance onset, for the
-                         counterfactual peak_deviation / recovery_time (twice the cost; without
-                         it the sweep reports onset_peak_deviation / onset_recovery_time)
-A single run always measures the disturbance counterfactually: peak_dev and recov_s are the run
-minus the same run without the disturbance of the last onset; peak_err and err_rec_s are the raw
-|ref - y| figures, residual settling included (docs/model.md §7).
+/// Said after the options in `quadlab run --help`.
+constexpr const char* kRunFooter =
+    R"(A sweep (--sweep, --seeds or --uncertainty) runs many members on all cores; its output is
+JSON: per-member metrics, their percentiles, and percentile envelopes of x, y, z, roll, pitch,
+yaw. A single run always measures the disturbance counterfactually: peak_dev and recov_s are
+the run minus the same run without the disturbance of the last onset; peak_err and err_rec_s
+are the raw |ref - y| figures, residual settling included (docs/model.md §7).
+The request is the body of POST /api/simulate (docs/api.md), decoded by the same code; the
+command line's limits are larger than a server's (docs/api.md, "Limits").
 Exit status: 0 ok, 1 some vehicle failed (diverged, or ran away: left the box of limits.box
 metres around the reference or tilted past limits.tilt; the others fly on), 2 bad arguments
 (or an unusable data folder). A sweep exits 0 and flags each failed member ("failed": true).
 )";
 
-double ParseNumber(const std::string& opt, const std::string& s) {
+/// A finite number, the whole of `s`; else a usage error naming `what`.
+double ParseNumber(const std::string& what, const std::string& s) {
   std::size_t pos = 0;
   double v = 0;
   try {
@@ -80,7 +61,7 @@ double ParseNumber(const std::string& opt, const std::string& s) {
     pos = 0;
   }
   if (pos != s.size() || s.empty() || !std::isfinite(v))
-    throw UsageError(opt + ": '" + s + "' is not a finite number");
+    throw UsageError(what + ": '" + s + "' is not a finite number");
   return v;
 }
 
@@ -148,137 +129,289 @@ void PrintList() {
                 std::string(ControllerName(k)).c_str());
 }
 
-int Run(const std::vector<std::string>& args) {
-  SimConfig cfg;
-  double duration = -1;
-  std::string format, out;
-  bool quiet = false;
-  std::vector<std::pair<std::string, double>> patch;
-  std::vector<DisturbanceSpec> disturbances;
-  std::vector<ParamPatch> grid{ParamPatch{}};
-  std::size_t seeds = 0;
-  unsigned threads = 0;
-  UncertaintyRanges ranges;
-  bool sweep = false;
-  bool counterfactual = false;
-  std::string gainset, data_dir;
-  bool data_given = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
-      return args[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::fputs(kRunHelp, stdout);
-      return 0;
-    } else if (a == "--list") {
-      PrintList();
-      return 0;
-    } else if (a == "--scenario") {
-      cfg.scenario = value();
-      if (!FindScenario(cfg.scenario))
-        throw UsageError("--scenario: unknown scenario '" + cfg.scenario + "' (see --list)");
-    } else if (a == "--controllers") {
-      cfg.controllers.clear();
-      for (const std::string& id : Split(value(), ',')) {
-        auto k = ParseControllerId(id);
-        if (!k) throw UsageError("--controllers: unknown controller '" + id + "' (see --list)");
-        cfg.controllers.push_back(*k);
+using Form = SimulateField::Form;
+
+/// doc[path] for a dotted path ("sweep.seeds" -> doc["sweep"]["seeds"]).
+Json& At(Json& doc, std::string_view path) {
+  Json* j = &doc;
+  for (std::size_t start = 0;;) {
+    const std::size_t dot = path.find('.', start);
+    (*j)[std::string(path.substr(start, dot - start))];
+    j = &(*j)[std::string(path.substr(start, dot - start))];
+    if (dot == std::string_view::npos) return *j;
+    start = dot + 1;
+  }
+}
+
+/// "K=V" split at the first '='; a usage error naming `flag` and `expected` otherwise.
+std::pair<std::string, std::string> KeyValue(const std::string& flag, const std::string& kv,
+                                             const char* expected) {
+  const auto eq = kv.find('=');
+  if (eq == std::string::npos)
+    throw UsageError(flag + ": expected " + expected + ", got '" + kv + "'");
+  return {kv.substr(0, eq), kv.substr(eq + 1)};
+}
+
+/// The JSON value of one field from its flag's occurrences (SimulateField::Form).
+Json FieldValue(const SimulateField& f, const std::vector<std::string>& given) {
+  const std::string flag(f.flag);
+  const std::string& last = given.back();
+  switch (f.form) {
+    case Form::kString:
+      return last;
+    case Form::kNumber:
+      return ParseNumber(flag, last);
+    case Form::kInteger: {
+      // Digits: an exact unsigned integer; anything else numeric goes to the decoder, which
+      // names the range (or "must be an integer").
+      std::uint64_t u = 0;
+      const auto [p, ec] = std::from_chars(last.data(), last.data() + last.size(), u);
+      if (!last.empty() && ec == std::errc() && p == last.data() + last.size()) return u;
+      char* end = nullptr;
+      const double v = std::strtod(last.c_str(), &end);
+      if (last.empty() || *end != '\0' || !std::isfinite(v))
+        throw UsageError(flag + ": '" + last + "' is not an integer");
+      return v;
+    }
+    case Form::kList: {
+      Json a = Json::array();
+      for (const std::string& item : Split(last, ',')) a.push_back(item);
+      return a;
+    }
+    case Form::kKeyValue: {
+      Json o = Json::object();
+      for (const std::string& kv : given) {
+        const auto [k, v] = KeyValue(flag, kv, "KEY=VALUE");
+        o[k] = ParseNumber(flag + " " + k, v);
       }
-      if (cfg.controllers.empty()) throw UsageError("--controllers: none given");
-    } else if (a == "--duration") {
-      duration = ParseNumber(a, value());
-      if (duration <= 0 || duration > 3600) throw UsageError("--duration must be in (0, 3600] s");
-    } else if (a == "--seed") {
-      const std::string s = value();
-      if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos || s.size() > 19)
-        throw UsageError("--seed: '" + s + "' is not a non-negative integer");
-      cfg.seed = std::stoull(s);
-    } else if (a == "--dt") {
-      cfg.dt = ParseNumber(a, value());
-    } else if (a == "--sample-period") {
-      cfg.sample_period = ParseNumber(a, value());
-    } else if (a == "--set") {
-      const std::string kv = value();
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos) throw UsageError("--set: expected KEY=VALUE, got '" + kv + "'");
-      patch.emplace_back(kv.substr(0, eq),
-                         ParseNumber("--set " + kv.substr(0, eq), kv.substr(eq + 1)));
-    } else if (a == "--disturbance") {
-      auto j = ParseJsonBody(value());
-      if (!j) throw UsageError("--disturbance: " + j.error().message);
-      auto d = DecodeDisturbanceJson(j.value(), 0.0);
-      if (!d) throw UsageError("--disturbance: " + d.error().message);
-      disturbances.push_back(d.value());
-    } else if (a == "--format") {
-      format = value();
-      if (format != "csv" && format != "json") throw UsageError("--format must be csv or json");
-    } else if (a == "--out") {
-      out = value();
-    } else if (a == "--sweep") {
-      const std::string kv = value();
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos) throw UsageError("--sweep: expected KEY=V1,V2,...");
-      const std::string key = kv.substr(0, eq);
-      std::vector<ParamPatch> next;
-      for (const std::string& v : Split(kv.substr(eq + 1), ','))
-        for (ParamPatch p : grid) {
-          p.emplace_back(key, ParseNumber("--sweep " + key, v));
-          next.push_back(std::move(p));
-        }
-      if (next.empty()) throw UsageError("--sweep " + key + ": no values");
-      grid = std::move(next);
-      sweep = true;
-    } else if (a == "--seeds") {
-      const double n = ParseNumber(a, value());
-      if (n < 1 || n > 100000 || n != std::floor(n))
-        throw UsageError("--seeds must be an integer in [1, 100000]");
-      seeds = static_cast<std::size_t>(n);
-      sweep = true;
-    } else if (a == "--threads") {
-      const double n = ParseNumber(a, value());
-      if (n < 1 || n > 256 || n != std::floor(n))
-        throw UsageError("--threads must be an integer in [1, 256]");
-      threads = static_cast<unsigned>(n);
-    } else if (a == "--counterfactual") {
-      counterfactual = true;
-    } else if (a == "--uncertainty") {
-      for (const std::string& kv : Split(value(), ',')) {
-        const auto eq = kv.find('=');
-        const std::string k = kv.substr(0, eq);
-        if (eq == std::string::npos) throw UsageError("--uncertainty: expected NAME=WIDTH");
-        const double w = ParseNumber("--uncertainty " + k, kv.substr(eq + 1));
-        if (k == "mass")
-          ranges.mass = w;
-        else if (k == "inertia")
-          ranges.inertia = w;
-        else if (k == "drag")
-          ranges.drag = w;
-        else if (k == "disturbance")
-          ranges.disturbance = w;
-        else
-          throw UsageError("--uncertainty: unknown '" + k + "' (mass, inertia, drag, disturbance)");
+      return o;
+    }
+    case Form::kJson: {
+      Json a = Json::array();
+      for (const std::string& text : given) {
+        auto j = ParseJsonBody(text);
+        if (!j) throw UsageError(flag + ": " + j.error().message);
+        a.push_back(j.value());
       }
-      sweep = true;
-    } else if (a == "--gainset") {
-      gainset = value();
-      if (!IsReadableGainSetName(gainset))
-        throw UsageError("--gainset: " + GainSetNameError(gainset));
-    } else if (a == "--data") {
-      data_dir = value();
-      if (data_dir.empty()) throw UsageError("--data needs a folder");
-      data_given = true;
-    } else if (a == "--quiet") {
-      quiet = true;
-    } else {
-      throw UsageError("unknown option '" + a + "' (see --help)");
+      return a;
+    }
+    case Form::kGrid: {
+      // The Cartesian product; each later flag varies slowest.
+      std::vector<Json> grid{Json::object()};
+      for (const std::string& kv : given) {
+        const auto [key, values] = KeyValue(flag, kv, "KEY=V1,V2,...");
+        std::vector<Json> next;
+        for (const std::string& v : Split(values, ','))
+          for (Json p : grid) {
+            p[key] = ParseNumber(flag + " " + key, v);
+            next.push_back(std::move(p));
+          }
+        if (next.empty()) throw UsageError(flag + " " + key + ": no values");
+        grid = std::move(next);
+      }
+      return grid;
+    }
+    case Form::kWidths: {
+      Json o = Json::object();
+      for (const std::string& kv : Split(last, ',')) {
+        const auto [k, v] = KeyValue(flag, kv, "NAME=WIDTH");
+        o[k] = ParseNumber(flag + " " + k, v);
+      }
+      return o;
+    }
+    case Form::kSwitch:
+      return true;
+    case Form::kNone:
+      break;
+  }
+  return nullptr;
+}
+
+/// The flag that set the field an error names ("sweep.uncertainty.mass" -> --uncertainty),
+/// or "" when no single flag did.
+std::string FlagOf(const ApiError& e) {
+  const std::string& f = e.field;
+  if (e.code == "invalid_params") return f.rfind("sweep.param_sets", 0) == 0 ? "--sweep" : "--set";
+  if (f == "sweep") return "--sweep/--seeds";
+  const SimulateField* best = nullptr;
+  for (const SimulateField& d : SimulateFields()) {
+    if (d.flag.empty() || f.compare(0, d.json.size(), d.json) != 0) continue;
+    const char next = f.size() > d.json.size() ? f[d.json.size()] : '\0';
+    if ((next == '\0' || next == '.' || next == '[') &&
+        (!best || d.json.size() > best->json.size()))
+      best = &d;
+  }
+  return best ? std::string(best->flag) : std::string();
+}
+
+/// A decoder's or runner's error in the words of the command line.
+UsageError AsUsageError(const ApiError& e) {
+  std::string msg = e.message;
+  if (!e.errors.empty()) {  // invalid_params: every parameter's own message
+    msg.clear();
+    for (const ApiError& pe : e.errors) msg += (msg.empty() ? "" : "; ") + pe.message;
+    msg += " (nothing applied)";
+  }
+  const std::string flag = FlagOf(e);
+  return UsageError(flag.empty() ? msg : flag + ": " + msg);
+}
+
+/// The range of a field for its usage line, with the command line's limits ("" when the
+/// request's other fields set it).
+std::string RangeText(const SimulateField& f, const DecodeLimits& lim) {
+  double lo = f.lo, hi = f.hi;
+  if (f.json == "duration") hi = lim.max_batch_duration;
+  if (f.json == "sweep.seeds") hi = static_cast<double>(lim.max_sweep_members);
+  if (f.json == "seed" || !std::isfinite(lo) || !std::isfinite(hi)) return "";
+  return " (in [" + FormatG(lo, 6) + ", " + FormatG(hi, 6) + "])";
+}
+
+/// `text` wrapped at `width` columns, every line after the first indented by `indent`.
+std::string Wrap(const std::string& text, std::size_t indent, std::size_t width) {
+  std::string out, line;
+  std::istringstream words(text);
+  for (std::string w; words >> w;) {
+    if (!line.empty() && indent + line.size() + 1 + w.size() > width) {
+      out += line + "\n" + std::string(indent, ' ');
+      line.clear();
+    }
+    line += (line.empty() ? "" : " ") + w;
+  }
+  return out + line;
+}
+
+/// The usage text, generated from the options (and so from SimulateFields()): one line per
+/// flag, its metavariable, its doc wrapped at 96 columns, grouped as declared.
+std::string Usage(const CLI::App& app) {
+  constexpr std::size_t kCol = 25, kWidth = 96;
+  std::string out = "usage: quadlab run [options]\n\n" + app.get_description() + "\n";
+  std::vector<std::string> groups;
+  const auto listed = [&](const CLI::Option* o) { return o != app.get_help_ptr(); };
+  for (const CLI::Option* o : app.get_options())
+    if (listed(o) && std::find(groups.begin(), groups.end(), o->get_group()) == groups.end())
+      groups.push_back(o->get_group());
+  for (const std::string& g : groups) {
+    out += "\n" + g + ":\n";
+    for (const CLI::Option* o : app.get_options()) {
+      if (!listed(o) || o->get_group() != g) continue;
+      std::string head = "  " + o->get_name();
+      if (o->get_type_size() != 0 && !o->get_type_name().empty()) head += " " + o->get_type_name();
+      head += std::string(head.size() + 1 < kCol ? kCol - head.size() : 1, ' ');
+      if (head.size() > kCol) head += "\n" + std::string(kCol, ' ');
+      out += head + Wrap(o->get_description(), kCol, kWidth) + "\n";
     }
   }
-  if (!gainset.empty() || data_given) {
+  out += std::string("  -h, --help") + std::string(kCol - 12, ' ') + "this text\n";
+  return out + "\n" + app.get_footer();
+}
+
+/// What the command line says besides the request.
+struct RunOptions {
+  std::string format, out, gainset, data_dir;
+  unsigned threads{0};
+  bool quiet{false}, list{false}, data_given{false};
+};
+
+int Run(const std::vector<std::string>& args) {
+  CLI::App app{"Runs a scenario headless, faster than real time, and prints a metrics table.",
+               "quadlab run"};
+  app.footer(kRunFooter);
+  constexpr const char* kRunGroup = "The run (the fields of POST /api/simulate)";
+  constexpr const char* kSweepGroup = "Sweeps and Monte Carlo (its \"sweep\" member)";
+  constexpr const char* kOutputGroup = "Output and data";
+  // Each flag's occurrences, by the field it sets (SimulateFields: one description).
+  std::map<std::string, std::vector<std::string>> given;
+  for (const SimulateField& f : SimulateFields()) {
+    if (f.form == Form::kNone) continue;
+    const bool sweep = f.json.rfind("sweep.", 0) == 0;
+    const std::string help = f.doc + RangeText(f, CommandLineLimits());
+    std::vector<std::string>& dst = given[std::string(f.json)];
+    if (f.form == Form::kSwitch) {
+      app.add_flag_function(
+             std::string(f.flag), [&dst](std::int64_t) { dst.assign(1, "true"); }, help)
+          ->group(sweep ? kSweepGroup : kRunGroup);
+      continue;
+    }
+    CLI::Option* o = app.add_option(std::string(f.flag), dst, help)
+                         ->type_name(std::string(f.value))
+                         ->allow_extra_args(false)
+                         ->group(sweep ? kSweepGroup : kRunGroup);
+    const bool repeatable =
+        f.form == Form::kKeyValue || f.form == Form::kJson || f.form == Form::kGrid;
+    if (!repeatable) o->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  }
+  RunOptions opt;
+  std::string threads;
+  app.add_option("--threads", threads, "worker threads of a sweep, 1 to 256 (default: all cores)")
+      ->type_name("N")
+      ->group(kSweepGroup);
+  app.add_option("--format", opt.format,
+                 "series format, csv or json (default: from --out's extension, else csv)")
+      ->type_name("csv|json")
+      ->group(kOutputGroup);
+  app.add_option("--out", opt.out,
+                 "write the series there (\"-\": standard output; the table then goes to "
+                 "standard error)")
+      ->type_name("FILE")
+      ->group(kOutputGroup);
+  app.add_option("--gainset", opt.gainset,
+                 "fly a saved gain set (every controller key; --set still applies after it); "
+                 "see `quadlab gainset list`")
+      ->type_name("NAME")
+      ->group(kOutputGroup);
+  app.add_option("--data", opt.data_dir,
+                 "data folder of the gain sets (default $XDG_DATA_HOME/quadlab, else "
+                 "~/.local/share/quadlab)")
+      ->type_name("DIR")
+      ->group(kOutputGroup);
+  app.add_flag("--quiet", opt.quiet, "no metrics table")->group(kOutputGroup);
+  app.add_flag("--list", opt.list, "list scenarios and controllers")->group(kOutputGroup);
+
+  std::vector<std::string> argv_rev(args.rbegin(), args.rend());  // CLI11 parses a reversed list
+  try {
+    app.parse(argv_rev);
+  } catch (const CLI::CallForHelp&) {
+    std::fputs(Usage(app).c_str(), stdout);
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    throw UsageError(std::string(e.what()) + " (see --help)");
+  }
+  if (opt.list) {
+    PrintList();
+    return 0;
+  }
+  if (!threads.empty()) {
+    const double n = ParseNumber("--threads", threads);
+    if (n < 1 || n > 256 || n != std::floor(n))
+      throw UsageError("--threads must be an integer in [1, 256]");
+    opt.threads = static_cast<unsigned>(n);
+  }
+  opt.data_given = app.count("--data") > 0;
+  if (opt.data_given && opt.data_dir.empty()) throw UsageError("--data needs a folder");
+  if (!opt.format.empty() && opt.format != "csv" && opt.format != "json")
+    throw UsageError("--format must be csv or json");
+  if (!opt.gainset.empty() && !IsReadableGainSetName(opt.gainset))
+    throw UsageError("--gainset: " + GainSetNameError(opt.gainset));
+
+  // The request, as the API would receive it.
+  Json doc = Json::object();
+  bool sweep = false;
+  for (const SimulateField& f : SimulateFields()) {
+    const auto it = given.find(std::string(f.json));
+    if (it == given.end() || it->second.empty()) continue;
+    if (f.form == Form::kSwitch && f.json == "sweep.counterfactual") {
+      // A single run always measures counterfactually; the flag matters in a sweep only.
+      At(doc, f.json) = true;
+      continue;
+    }
+    At(doc, f.json) = FieldValue(f, it->second);
+    sweep = sweep || f.json.rfind("sweep.", 0) == 0;
+  }
+  if (!sweep) doc.erase("sweep");
+  if (!opt.gainset.empty() || opt.data_given) {
     // The store is opened only when asked for: a plain run never touches the data folder.
     std::string why;
-    const std::string dir = ResolveDataDir(data_dir, &why);
+    const std::string dir = ResolveDataDir(opt.data_dir, &why);
     if (dir.empty()) throw UsageError(why);
     std::unique_ptr<GainSetStore> store;
     try {
@@ -286,131 +419,114 @@ int Run(const std::vector<std::string>& args) {
     } catch (const StoreOpenError& e) {
       throw UsageError(std::string("data: ") + e.what());
     }
-    if (!gainset.empty()) {
+    if (!opt.gainset.empty()) {
       std::optional<GainSetRecord> rec;
       try {
-        rec = store->Get(gainset);
+        rec = store->Get(opt.gainset);
       } catch (const sql::SqliteError& e) {
         throw UsageError(std::string("data: ") + e.what());
       }
-      if (!rec) throw UsageError("--gainset: no gain set '" + gainset + "' in " + store->path());
+      if (!rec)
+        throw UsageError("--gainset: no gain set '" + opt.gainset + "' in " + store->path());
       const ResolvedGains g = ResolveStoredGains(rec->values);
       for (const auto& w : g.warnings)
-        std::fprintf(stderr, "quadlab run: gain set '%s': %s\n", gainset.c_str(), w.c_str());
-      patch.insert(patch.begin(), g.values.begin(), g.values.end());  // --set applies after it
+        std::fprintf(stderr, "quadlab run: gain set '%s': %s\n", opt.gainset.c_str(), w.c_str());
+      Json params = Json::object();  // --set applies after the gain set
+      for (const auto& [k, v] : g.values) params[k] = v;
+      if (doc.contains("params"))
+        for (const auto& [k, v] : doc["params"].items()) params[k] = v;
+      doc["params"] = std::move(params);
     }
   }
+  auto decoded = DecodeSimulateSpec(doc.dump(), CommandLineLimits());
+  if (!decoded) throw AsUsageError(decoded.error());
+  const SimulateSpec& spec = decoded.value();
+  const SimConfig& cfg = spec.config;
+
+  std::string out = opt.out, format = opt.format;
   if (!format.empty() && out.empty()) out = "-";
   if (format.empty()) {
     const bool json_ext = out.size() > 5 && out.compare(out.size() - 5, 5, ".json") == 0;
     format = json_ext ? "json" : "csv";
   }
 
-  if (sweep) {
-    if (format == "csv" && !out.empty() && out != "-") format = "json";
-    SweepSpec spec;
-    spec.config = cfg;
-    spec.duration = duration < 0 ? 0 : duration;
-    spec.params = patch;
-    spec.disturbances = disturbances;
-    if (grid.size() > 1 || !grid[0].empty()) spec.param_sets = grid;
-    spec.seeds = seeds;
-    spec.ranges = ranges;
-    spec.counterfactual = counterfactual;
-    if (spec.seeds == 0 &&
-        (ranges.mass > 0 || ranges.inertia > 0 || ranges.drag > 0 || ranges.disturbance > 0))
-      throw UsageError("--uncertainty needs --seeds N");
-    if (SweepSize(spec) > 100000) throw UsageError("a sweep is limited to 100000 runs");
-    if (const std::string e = ValidateSweep(spec); !e.empty()) throw UsageError(e);
-    if (spec.duration == 0) spec.duration = FindScenario(cfg.scenario)->duration;
+  if (spec.sweep) {
     const auto t0 = std::chrono::steady_clock::now();
-    const auto members = RunSweepParallel(spec, threads);
+    auto run = RunSimulateSweep(spec, opt.threads);
+    if (!run) throw AsUsageError(run.error());
+    const SweepOutcome& o = run.value();
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const Envelope env = ComputeEnvelope(spec, members);
-    const Json j = SweepToJson(spec, members, env);
     std::FILE* table = stdout;
-    if (!out.empty() && !WriteOutput(out, j.dump(), &table)) return 2;
+    if (!out.empty() &&
+        !WriteOutput(out, SweepToJson(o.spec, o.members, o.envelope).dump(), &table))
+      return 2;
     std::size_t diverged = 0;  // members with a failed vehicle (diverged or runaway)
-    for (const auto& m : members) diverged += m.failed();
-    if (!quiet) {
-      std::fprintf(
-          table, "sweep: %zu runs of %s, %g s each, in %.2f s wall (%.1f M steps/s); %zu failed\n",
-          members.size(), cfg.scenario.c_str(), spec.duration, wall,
-          static_cast<double>(members.size()) * spec.duration / cfg.dt *
-              static_cast<double>(cfg.controllers.size()) / wall / 1e6,
-          diverged);
-      if (spec.seeds == 0) {
-        // A grid: one row per parameter set and vehicle.
-        std::fprintf(table, "%-5s %-9s %-40s %9s %9s %9s %9s %9s\n", "set", "vehicle", "parameters",
-                     "x_settle", "x_os%", "y_settle", "z_settle", "yaw_os%");
-        for (const SweepMember& m : members) {
-          std::string ps;
-          for (const auto& [k, v] : spec.param_sets[m.set])
-            ps += (ps.empty() ? "" : " ") + k + "=" + Cell(v);
-          for (std::size_t v = 0; v < m.metrics.size(); ++v) {
-            const auto& mm = m.metrics[v];
-            std::fprintf(
-                table, "%-5zu %-9s %-40s %9s %9s %9s %9s %9s%s\n", m.set,
-                std::string(ControllerId(cfg.controllers[v])).c_str(), ps.c_str(),
-                Cell(mm[0].settling_time).c_str(), Cell(mm[0].overshoot).c_str(),
-                Cell(mm[1].settling_time).c_str(), Cell(mm[2].settling_time).c_str(),
-                Cell(mm[5].overshoot).c_str(),
-                v < m.failures.size() && m.failures[v].failed()
-                    ? (std::string("  ") + std::string(VehicleStatusId(m.failures[v].status)))
-                          .c_str()
-                    : "");
-          }
+    for (const auto& m : o.members) diverged += m.failed();
+    if (opt.quiet) return 0;
+    std::fprintf(table,
+                 "sweep: %zu runs of %s, %g s each, in %.2f s wall (%.1f M steps/s); %zu failed\n",
+                 o.members.size(), cfg.scenario.c_str(), o.spec.duration, wall,
+                 static_cast<double>(o.members.size()) * o.spec.duration / cfg.dt *
+                     static_cast<double>(cfg.controllers.size()) / wall / 1e6,
+                 diverged);
+    if (o.spec.seeds == 0) {
+      // A grid: one row per parameter set and vehicle.
+      std::fprintf(table, "%-5s %-9s %-40s %9s %9s %9s %9s %9s\n", "set", "vehicle", "parameters",
+                   "x_settle", "x_os%", "y_settle", "z_settle", "yaw_os%");
+      for (const SweepMember& m : o.members) {
+        std::string ps;
+        for (const auto& [k, v] : o.spec.param_sets[m.set])
+          ps += (ps.empty() ? "" : " ") + k + "=" + Cell(v);
+        for (std::size_t v = 0; v < m.metrics.size(); ++v) {
+          const auto& mm = m.metrics[v];
+          const bool failed = v < m.failures.size() && m.failures[v].failed();
+          std::fprintf(
+              table, "%-5zu %-9s %-40s %9s %9s %9s %9s %9s%s\n", m.set,
+              std::string(ControllerId(cfg.controllers[v])).c_str(), ps.c_str(),
+              Cell(mm[0].settling_time).c_str(), Cell(mm[0].overshoot).c_str(),
+              Cell(mm[1].settling_time).c_str(), Cell(mm[2].settling_time).c_str(),
+              Cell(mm[5].overshoot).c_str(),
+              failed ? ("  " + std::string(VehicleStatusId(m.failures[v].status))).c_str() : "");
         }
-        return 0;
       }
-      std::fprintf(table, "%-9s %-6s %-15s %6s %11s %11s %11s\n", "vehicle", "axis", "metric", "n",
-                   "p5", "p50", "p95");
-      for (const SummaryRow& row : SummarizeSweep(spec, members))
-        std::fprintf(table, "%-9s %-6s %-15s %6zu %11s %11s %11s\n",
-                     std::string(ControllerId(cfg.controllers[row.vehicle])).c_str(),
-                     std::string(kAxisNames[row.axis]).c_str(), row.metric, row.n,
-                     Cell(row.p5).c_str(), Cell(row.p50).c_str(), Cell(row.p95).c_str());
+      return 0;
     }
+    std::fprintf(table, "%-9s %-6s %-15s %6s %11s %11s %11s\n", "vehicle", "axis", "metric", "n",
+                 "p5", "p50", "p95");
+    for (const SummaryRow& row : SummarizeSweep(o.spec, o.members))
+      std::fprintf(table, "%-9s %-6s %-15s %6zu %11s %11s %11s\n",
+                   std::string(ControllerId(cfg.controllers[row.vehicle])).c_str(),
+                   std::string(kAxisNames[row.axis]).c_str(), row.metric, row.n,
+                   Cell(row.p5).c_str(), Cell(row.p50).c_str(), Cell(row.p95).c_str());
     return 0;
   }
 
-  std::unique_ptr<Simulation> sim;
-  try {
-    sim = std::make_unique<Simulation>(cfg);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
-  }
-  const auto errors = sim->Patch(patch);
-  if (!errors.empty()) {
-    std::string msg;
-    for (const auto& e : errors) msg += (msg.empty() ? "" : "; ") + e.message;
-    throw UsageError("--set: " + msg + " (nothing applied)");
-  }
-  if (!patch.empty()) sim->Reset();  // controllers start from the patched parameters
-  for (const auto& d : disturbances) sim->disturbances().Add(d);
-  if (duration < 0) duration = sim->scenario().duration;
-
-  const auto results = RunBatch(*sim, duration);
-
+  BatchMeta meta;
+  auto runs = RunSimulate(spec, &meta);
+  if (!runs) throw AsUsageError(runs.error());
+  const std::vector<SeriesResult>& results = runs.value();
   std::FILE* table = stdout;
   if (!out.empty() &&
       !WriteOutput(out,
-                   format == "json" ? EncodeSeriesJson(results, MetaOf(*sim, duration))
-                                    : EncodeSeriesCsv(results),
+                   format == "json" ? EncodeSeriesJson(results, meta) : EncodeSeriesCsv(results),
                    &table))
     return 2;
-  if (!quiet) {
-    std::fprintf(table, "scenario %s, %g s, seed %llu, dt %g s\n", cfg.scenario.c_str(), duration,
-                 static_cast<unsigned long long>(cfg.seed), cfg.dt);
+  if (!opt.quiet) {
+    std::fprintf(table, "scenario %s, %g s, seed %llu, dt %g s\n", cfg.scenario.c_str(),
+                 spec.duration, static_cast<unsigned long long>(cfg.seed), cfg.dt);
     PrintMetricsTable(table, results);
   }
-  if (sim->any_failed()) {  // a runaway counts as a failure, like a divergence
-    for (const auto& r : results)
-      if (r.failure.failed()) std::fprintf(stderr, "quadlab run: %s\n", r.failure.reason.c_str());
-    if (sim->status() == RunStatus::kPartial)
+  if (meta.status != RunStatus::kOk) {  // a runaway counts as a failure, like a divergence
+    std::size_t failed = 0;
+    for (const auto& r : results) {
+      if (!r.failure.failed()) continue;
+      ++failed;
+      std::fprintf(stderr, "quadlab run: %s\n", r.failure.reason.c_str());
+    }
+    if (meta.status == RunStatus::kPartial)
       std::fprintf(stderr, "quadlab run: partial: %zu of %zu vehicles failed, the others flew on\n",
-                   sim->failed_count(), results.size());
+                   failed, results.size());
     return 1;
   }
   return 0;

@@ -280,7 +280,7 @@ TEST(GoldenTest, QuadlabRunOutputsAreUnchanged) {
     // Never the user's gain sets: --data only where the command takes it.
     std::vector<std::string> a = args;
     if (!a.empty() && a[0] == "run" && a.size() > 1 && a[1] != "--help" && a[1] != "--list")
-      a.insert(a.end(), {"--data", tmp.path() + "/data"});
+      a.insert(a.begin() + 1, {"--data", tmp.path() + "/data"});
     Exit e = RunQuadlab(a, tmp);
     // A sweep's summary line reports its wall time and rate.
     static const std::regex wall(R"(in [0-9.]+ s wall \([0-9.]+ M steps/s\))");
