@@ -18,6 +18,7 @@
 
 #include "codec.hpp"
 #include "http_server.hpp"
+#include "in_process_server.hpp"
 #include "net_support.hpp"
 #include "serve.hpp"
 #include "temp_dir.hpp"
@@ -35,23 +36,8 @@ constexpr const char* kViewer = "viewer-token-0123456789abcdef";
 /// One request from `from` (a 127.x.y.z address) to 127.0.0.1:port; the answer parsed.
 RawResponse ExchangeFrom(const char* from, int port, const std::string& request,
                          int timeout_ms = 10000) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  const int fd = testnet::Connect(port, 0, from);
   if (fd < 0) return {};
-  sockaddr_in src{};
-  src.sin_family = AF_INET;
-  ::inet_pton(AF_INET, from, &src.sin_addr);
-  if (::bind(fd, reinterpret_cast<sockaddr*>(&src), sizeof src) != 0) {
-    ::close(fd);
-    return {};
-  }
-  sockaddr_in dst{};
-  dst.sin_family = AF_INET;
-  dst.sin_port = htons(static_cast<std::uint16_t>(port));
-  dst.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&dst), sizeof dst) != 0) {
-    ::close(fd);
-    return {};
-  }
   (void)testnet::SendAll(fd, request);
   const std::string raw = testnet::ReadUntil(fd, timeout_ms, [](const std::string& b) {
     const auto head = b.find("\r\n\r\n");
@@ -68,12 +54,9 @@ RawResponse ExchangeFrom(const char* from, int port, const std::string& request,
 class Auth : public ::testing::Test {
  protected:
   void StartServer(ServerOptions opt) {
-    opt.port = 0;
     opt.max_streams = opt.max_streams == ServerOptions{}.max_streams ? 8 : opt.max_streams;
     opt.threads = 48;
-    server_ = std::make_unique<HttpServer>(opt);
-    std::string err;
-    ASSERT_TRUE(server_->Start(&err)) << err;
+    server_ = testing_support::StartServer(opt);
   }
   void SetUp() override {
     ServerOptions opt;

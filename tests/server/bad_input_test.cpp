@@ -5,15 +5,17 @@
 // disturbances of the default session and of a test session are compared before and after the
 // whole corpus.
 #include <gtest/gtest.h>
-#include <stdlib.h>
 
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "http_server.hpp"
+#include "in_process_server.hpp"
 #include "net_support.hpp"
+#include "temp_dir.hpp"
 
 // quadlab::bad_input_test: a unity build puts several test files in one translation unit.
 namespace quadlab::bad_input_test {
@@ -26,36 +28,29 @@ using testnet::RawResponse;
 constexpr const char* kSecret = "TOP-SECRET-outside-the-web-root";
 constexpr const char* kTestSession = "bi-test";
 
-class BadInputTest : public ::testing::Test {
+class BadInputTest : public testing_support::SuiteServer<BadInputTest> {
  protected:
   static void SetUpTestSuite() {
     // A web root of our own (index.html, sub/page.js) with a secret file next to it, outside.
-    char tmpl[] = "/tmp/quadlab-badinput-XXXXXX";
-    ASSERT_NE(::mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
-    fs::create_directories(dir_ / "web" / "sub");
-    std::ofstream(dir_ / "web" / "index.html") << "<!doctype html><title>t</title>\n";
-    std::ofstream(dir_ / "web" / "sub" / "page.js") << "export const ok = 1;\n";
-    std::ofstream(dir_ / "secret.txt") << kSecret << "\n";
+    dir_ = std::make_unique<testing_support::TempDir>("quadlab-badinput");
+    const fs::path dir = dir_->path();
+    fs::create_directories(dir / "web" / "sub");
+    std::ofstream(dir / "web" / "index.html") << "<!doctype html><title>t</title>\n";
+    std::ofstream(dir / "web" / "sub" / "page.js") << "export const ok = 1;\n";
+    std::ofstream(dir / "secret.txt") << kSecret << "\n";
     ServerOptions opt;
-    opt.port = 0;
-    opt.web_root = (dir_ / "web").string();
+    opt.web_root = (dir / "web").string();
     opt.max_streams = 8;
     opt.threads = 32;
     opt.max_sessions = 8;
     opt.session.max_disturbances = 8;
-    server_ = new HttpServer(opt);
-    std::string err;
-    ASSERT_TRUE(server_->Start(&err)) << err;
+    StartSuiteServer(opt);
   }
   static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
+    SuiteServer::TearDownTestSuite();
+    dir_.reset();
   }
 
-  static int Port() { return server_->port(); }
   static std::string Host() { return "127.0.0.1:" + std::to_string(Port()); }
 
   /// A complete request. `headers` are extra header lines ("Name: value\r\n" each); a body gets
@@ -75,6 +70,7 @@ class BadInputTest : public ::testing::Test {
     return r;
   }
   static RawResponse Send(const std::string& request) { return Exchange(Port(), request); }
+  /// GET over a raw socket (hides SuiteServer's httplib GetJson: this suite speaks raw HTTP).
   static Json GetJson(const std::string& path) {
     RawResponse r = Send(Req("GET", path));
     EXPECT_EQ(r.status, 200) << path << " " << r.body;
@@ -119,11 +115,8 @@ class BadInputTest : public ::testing::Test {
     return st;
   }
 
-  static fs::path dir_;
-  static HttpServer* server_;
+  static inline std::unique_ptr<testing_support::TempDir> dir_;
 };
-fs::path BadInputTest::dir_;
-HttpServer* BadInputTest::server_ = nullptr;
 
 struct Case {
   std::string name;

@@ -12,10 +12,10 @@
 #include <vector>
 
 #include "http_server.hpp"
+#include "in_process_server.hpp"
 #include "net_support.hpp"
 #include "serve_process.hpp"
 #include "temp_dir.hpp"
-
 
 // quadlab::batch_cancel_test: a unity build puts several test files in one translation unit.
 namespace quadlab::batch_cancel_test {
@@ -61,14 +61,11 @@ class BatchCancel : public ::testing::Test {
  protected:
   void SetUp() override {
     ServerOptions opt;
-    opt.port = 0;
     opt.max_streams = 4;
     opt.threads = 16;
     opt.max_concurrent_batches = 1;
     opt.batch_commit_ms = 200;  // the padded answer even for a run of a second
-    server_ = std::make_unique<HttpServer>(opt);
-    std::string err;
-    ASSERT_TRUE(server_->Start(&err)) << err;
+    server_ = testing_support::StartServer(opt);
   }
   int Port() const { return server_->port(); }
   std::unique_ptr<HttpServer> server_;

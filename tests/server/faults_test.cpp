@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "http_server.hpp"
+#include "in_process_server.hpp"
 #include "net_support.hpp"
 #include "timing_support.hpp"
 
@@ -33,9 +34,7 @@ using testtime::Seconds;
 using testtime::WaitFor;
 
 std::string Get(int port, const std::string& path) {
-  httplib::Client cli("127.0.0.1", port);
-  cli.set_read_timeout(30, 0);
-  auto r = cli.Get(path.c_str());
+  auto r = testing_support::HttpClient{port}.Get(path);
   EXPECT_TRUE(r) << path;
   if (!r) return {};
   EXPECT_EQ(r->status, 200) << path << " " << r->body.substr(0, 300);
@@ -43,12 +42,10 @@ std::string Get(int port, const std::string& path) {
 }
 
 int Send(int port, const std::string& method, const std::string& path, const std::string& body) {
-  httplib::Client cli("127.0.0.1", port);
-  cli.set_read_timeout(30, 0);
+  const testing_support::HttpClient cli{port};
   httplib::Result r = method == "PATCH"
-                          ? cli.Patch(path.c_str(), body, "application/json")
-                          : (method == "DELETE" ? cli.Delete(path.c_str())
-                                                : cli.Post(path.c_str(), body, "application/json"));
+                          ? cli.Patch(path, body)
+                          : (method == "DELETE" ? cli.Delete(path) : cli.Post(path, body));
   return r ? r->status : -1;
 }
 

@@ -24,32 +24,9 @@ using Clock = std::chrono::steady_clock;
 
 using testing_support::StartInProcessServer;
 
-struct Client {
-  int port;
-  httplib::Headers headers{};
-  httplib::Client c() const {
-    httplib::Client cli("127.0.0.1", port);
-    cli.set_read_timeout(20, 0);
-    return cli;
-  }
-  httplib::Result Get(const std::string& p) const { return c().Get(p.c_str(), headers); }
-  httplib::Result Put(const std::string& p, const std::string& b) const {
-    return c().Put(p.c_str(), headers, b, "application/json");
-  }
-  httplib::Result Post(const std::string& p, const std::string& b) const {
-    return c().Post(p.c_str(), headers, b, "application/json");
-  }
-  httplib::Result Patch(const std::string& p, const std::string& b) const {
-    return c().Patch(p.c_str(), headers, b, "application/json");
-  }
-  httplib::Result Delete(const std::string& p) const { return c().Delete(p.c_str(), headers); }
-  Json GetJson(const std::string& p) const {
-    auto r = Get(p);
-    EXPECT_TRUE(r);
-    if (!r) return {};
-    EXPECT_EQ(r->status, 200) << p << " " << r->body;
-    return Json::parse(r->body);
-  }
+/// The shared httplib helpers (in_process_server.hpp) with a 20 s read timeout.
+struct Client : testing_support::HttpClient {
+  explicit Client(int port) : HttpClient{port, 20} {}
   /// The current value of one key of a session.
   double Param(const std::string& session, const std::string& key) const {
     for (const auto& row : GetJson("/api/sessions/" + session + "/params"))

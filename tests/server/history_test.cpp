@@ -21,11 +21,12 @@ using Clock = std::chrono::steady_clock;
 
 using testing_support::StartInProcessServer;
 
-struct Client {
-  int port;
+/// The shared httplib helpers (in_process_server.hpp) with a 60 s read timeout.
+struct Client : testing_support::HttpClient {
+  explicit Client(int port) : HttpClient{port, 60} {}
+  /// A client whose requests say where they come from (X-QuadLab-Source), if `source` is set.
   httplib::Client c(const std::string& source = "") const {
-    httplib::Client cli("127.0.0.1", port);
-    cli.set_read_timeout(60, 0);
+    httplib::Client cli = HttpClient::Client();
     if (!source.empty()) cli.set_default_headers({{"X-QuadLab-Source", source}});
     return cli;
   }
@@ -35,13 +36,6 @@ struct Client {
   }
   httplib::Result Control(const std::string& body) const {
     return c().Post("/api/sessions/default/control", body, "application/json");
-  }
-  Json GetJson(const std::string& p) const {
-    auto r = c().Get(p.c_str());
-    EXPECT_TRUE(r);
-    if (!r) return {};
-    EXPECT_EQ(r->status, 200) << p << " " << r->body;
-    return Json::parse(r->body);
   }
   Json History() const { return GetJson("/api/sessions/default/params/history"); }
   double Param(const std::string& key) const {

@@ -2,7 +2,6 @@
 // Range amplification, a second server on the same port, port-less Origin/Host. Each test
 // starts its own server on 127.0.0.1 and speaks raw HTTP/1.1 over sockets (net_support.hpp).
 #include <gtest/gtest.h>
-#include <stdlib.h>
 
 #include <filesystem>
 #include <fstream>
@@ -11,8 +10,10 @@
 #include <vector>
 
 #include "http_server.hpp"
+#include "in_process_server.hpp"
 #include "net_support.hpp"
 #include "serve.hpp"
+#include "temp_dir.hpp"
 
 // quadlab::hostile_test: a unity build puts several test files in one translation unit.
 namespace quadlab::hostile_test {
@@ -26,25 +27,15 @@ using testnet::RawResponse;
 class Hostile : public ::testing::Test {
  protected:
   void SetUp() override {
-    char tmpl[] = "/tmp/quadlab-hostile-XXXXXX";
-    ASSERT_NE(::mkdtemp(tmpl), nullptr);
-    dir_ = tmpl;
     fs::create_directories(dir_ / "web");
     std::ofstream(dir_ / "web" / "index.html") << kIndex;
     ServerOptions opt;
-    opt.port = 0;
     opt.web_root = (dir_ / "web").string();
     opt.max_streams = 8;
     opt.threads = 32;
-    server_ = std::make_unique<HttpServer>(opt);
-    std::string err;
-    ASSERT_TRUE(server_->Start(&err)) << err;
+    server_ = testing_support::StartServer(opt);
   }
-  void TearDown() override {
-    server_.reset();
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
+  void TearDown() override { server_.reset(); }  // the folder goes with the fixture
   int Port() const { return server_->port(); }
   std::string Req(const std::string& method, const std::string& target,
                   const std::string& headers = {}, const std::string& body = {}) const {
@@ -60,7 +51,8 @@ class Hostile : public ::testing::Test {
   }
 
   static constexpr const char* kIndex = "<!doctype html><title>hostile</title>0123456789\n";
-  fs::path dir_;
+  testing_support::TempDir tmp_{"quadlab-hostile"};
+  fs::path dir_{tmp_.path()};
   std::unique_ptr<HttpServer> server_;
 };
 

@@ -47,10 +47,20 @@ constexpr bool kTsan = false;
 #endif
 
 /// A connected TCP socket to 127.0.0.1:port (-1 on failure). `rcvbuf` > 0 sets SO_RCVBUF
-/// before connecting (so that the advertised window is small from the start).
-inline int Connect(int port, int rcvbuf = 0) {
+/// before connecting (so that the advertised window is small from the start); `from` (a
+/// 127.x.y.z address) binds the socket's own end to it, as a client on that address.
+inline int Connect(int port, int rcvbuf = 0, const char* from = nullptr) {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
   if (fd < 0) return -1;
+  if (from) {
+    sockaddr_in src{};
+    src.sin_family = AF_INET;
+    ::inet_pton(AF_INET, from, &src.sin_addr);
+    if (::bind(fd, reinterpret_cast<sockaddr*>(&src), sizeof src) != 0) {
+      ::close(fd);
+      return -1;
+    }
+  }
   if (rcvbuf > 0) ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;

@@ -1,9 +1,6 @@
 // Integration tests: an in-process server on a free port, driven by httplib's client.
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -18,6 +15,8 @@
 
 #include "api.hpp"
 #include "http_server.hpp"
+#include "in_process_server.hpp"
+#include "net_support.hpp"
 #include "timing_support.hpp"
 
 // quadlab::server_test: a unity build puts several test files in one translation unit.
@@ -68,72 +67,31 @@ std::vector<SseEvent> ReadEvents(int port, const std::string& path, double secon
   return events;
 }
 
-/// Sends raw bytes, returns what the server answers (until it closes or 2 s pass).
+/// Sends raw bytes, returns what the server answers (until it closes, the body's closing "}}"
+/// has come, or 2 s pass).
 std::string RawExchange(int port, const std::string& request) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<std::uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    ::close(fd);
-    return {};
-  }
-  timeval tv{2, 0};
-  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  (void)!::send(fd, request.data(), request.size(), MSG_NOSIGNAL);
-  std::string out;
-  char buf[4096];
-  for (;;) {
-    const auto n = ::recv(fd, buf, sizeof buf, 0);
-    if (n <= 0) break;
-    out.append(buf, static_cast<std::size_t>(n));
-    const auto head = out.find("\r\n\r\n");
-    if (head != std::string::npos && out.find("}}", head) != std::string::npos) break;
-  }
+  const int fd = testnet::Connect(port);
+  if (fd < 0) return {};
+  (void)testnet::SendAll(fd, request);
+  std::string out = testnet::ReadUntil(fd, 2000, [](const std::string& b) {
+    const auto head = b.find("\r\n\r\n");
+    return head != std::string::npos && b.find("}}", head) != std::string::npos;
+  });
   ::close(fd);
   return out;
 }
 
-class ServerTest : public ::testing::Test {
+class ServerTest : public testing_support::SuiteServer<ServerTest> {
  protected:
   static void SetUpTestSuite() {
     ServerOptions opt;
-    opt.port = 0;
     opt.max_streams = 8;
     opt.threads = 32;
     opt.max_sessions = 12;
     opt.session.max_disturbances = 8;
-    server_ = new HttpServer(opt);
-    std::string err;
-    ASSERT_TRUE(server_->Start(&err)) << err;
-  }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
+    StartSuiteServer(opt);
   }
 
-  static int Port() { return server_->port(); }
-  static httplib::Client Client() {
-    httplib::Client c("127.0.0.1", Port());
-    c.set_read_timeout(30, 0);
-    return c;
-  }
-  static httplib::Result Post(const std::string& path, const std::string& body) {
-    return Client().Post(path.c_str(), body, "application/json");
-  }
-  static httplib::Result Patch(const std::string& path, const std::string& body) {
-    return Client().Patch(path.c_str(), body, "application/json");
-  }
-  static httplib::Result Get(const std::string& path) { return Client().Get(path.c_str()); }
-  static httplib::Result Delete(const std::string& path) { return Client().Delete(path.c_str()); }
-  static Json GetJson(const std::string& path) {
-    auto r = Get(path);
-    EXPECT_TRUE(r);
-    if (!r) return {};
-    EXPECT_EQ(r->status, 200) << path << " " << r->body;
-    return Json::parse(r->body);
-  }
   /// Creates a session and returns its id (deleted by the caller when it matters).
   static std::string CreateSession(const std::string& body) {
     auto r = Post("/api/sessions", body);
@@ -142,19 +100,7 @@ class ServerTest : public ::testing::Test {
     EXPECT_EQ(r->status, 201) << r->body;
     return Json::parse(r->body)["id"];
   }
-  static void ExpectError(const httplib::Result& r, int status, const std::string& code) {
-    ASSERT_TRUE(r);
-    EXPECT_EQ(r->status, status) << r->body;
-    EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
-    Json j = Json::parse(r->body, nullptr, false);
-    ASSERT_FALSE(j.is_discarded()) << r->body;
-    EXPECT_EQ(j["error"]["code"], code) << r->body;
-    EXPECT_TRUE(j["error"]["message"].is_string());
-  }
-
-  static HttpServer* server_;
 };
-HttpServer* ServerTest::server_ = nullptr;
 
 // --- plain endpoints --------------------------------------------------------------------------
 

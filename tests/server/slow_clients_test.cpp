@@ -13,10 +13,10 @@
 #include <vector>
 
 #include "http_server.hpp"
+#include "in_process_server.hpp"
 #include "net_support.hpp"
 #include "serve_process.hpp"
 #include "temp_dir.hpp"
-
 
 // quadlab::slow_clients_test: a unity build puts several test files in one translation unit.
 namespace quadlab::slow_clients_test {
@@ -80,13 +80,10 @@ class Protocol : public ::testing::Test {
  protected:
   void SetUp() override {
     ServerOptions opt;
-    opt.port = 0;
     opt.max_streams = 8;
     opt.threads = 32;
     opt.request_timeout_s = 1;
-    server_ = std::make_unique<HttpServer>(opt);
-    std::string err;
-    ASSERT_TRUE(server_->Start(&err)) << err;
+    server_ = testing_support::StartServer(opt);
   }
   int Port() const { return server_->port(); }
   std::string Req(const std::string& method, const std::string& target,

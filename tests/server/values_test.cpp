@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "http_server.hpp"
+#include "in_process_server.hpp"
 #include "recorded_request.hpp"
 #include "sweep.hpp"
 
@@ -27,27 +28,18 @@ using testrec::Exchange;
 using testrec::Field;
 using testrec::SampleFields;
 
-class ValuesTest : public ::testing::Test {
+class ValuesTest : public testing_support::SuiteServer<ValuesTest> {
  protected:
   static void SetUpTestSuite() {
     ServerOptions opt;
-    opt.port = 0;
     opt.create_default = false;
-    server_ = new HttpServer(opt);
-    std::string err;
-    ASSERT_TRUE(server_->Start(&err)) << err;
-  }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
+    StartSuiteServer(opt);
   }
   static Exchange Send(const std::string& method, const std::string& path,
                        const std::string& body = "") {
-    return testrec::Send(server_->port(), method, path, body);
+    return testrec::Send(Port(), method, path, body);
   }
-  static HttpServer* server_;
 };
-HttpServer* ValuesTest::server_ = nullptr;
 
 /// The core's run of a config: a fresh Simulation, the patch applied at t = 0.
 Simulation CoreSim(const char* scenario, std::vector<ControllerKind> ks, std::uint64_t seed,
