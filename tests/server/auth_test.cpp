@@ -65,14 +65,11 @@ class Auth : public ::testing::Test {
     StartServer(opt);
   }
   int Port() const { return server_->port(); }
+  /// Methods with a body get a Content-Length even when it is empty.
   std::string Req(const std::string& method, const std::string& target,
                   const std::string& headers = {}, const std::string& body = {}) const {
-    std::string r = method + " " + target +
-                    " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(Port()) + "\r\n" + headers;
-    if (!body.empty() || method == "POST" || method == "PATCH" || method == "PUT")
-      r += "Content-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
-           "\r\n";
-    return r + "Connection: close\r\n\r\n" + body;
+    return testnet::Request(Port(), method, target, headers, body, true,
+                            method == "POST" || method == "PATCH" || method == "PUT");
   }
   static std::string Bearer(const std::string& t) { return "Authorization: Bearer " + t + "\r\n"; }
   RawResponse Send(const std::string& request, const char* from = "127.0.0.1") const {

@@ -16,6 +16,7 @@
 #include "net_support.hpp"
 #include "serve_process.hpp"
 #include "temp_dir.hpp"
+#include "timing_support.hpp"
 
 // quadlab::batch_cancel_test: a unity build puts several test files in one translation unit.
 namespace quadlab::batch_cancel_test {
@@ -26,15 +27,10 @@ using testnet::Connect;
 using testnet::Exchange;
 using testnet::RawResponse;
 using testnet::SendAll;
-
-double Since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using testtime::Since;
 
 std::string Post(int port, const std::string& target, const std::string& body) {
-  return "POST " + target + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
-         "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
-         "\r\n\r\n" + body;
+  return testnet::Request(port, "POST", target, {}, body, false, true);
 }
 
 // Long runs: many seconds each even on an idle machine (the budget's limits).

@@ -39,12 +39,7 @@ class Hostile : public ::testing::Test {
   int Port() const { return server_->port(); }
   std::string Req(const std::string& method, const std::string& target,
                   const std::string& headers = {}, const std::string& body = {}) const {
-    std::string r = method + " " + target +
-                    " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(Port()) + "\r\n" + headers;
-    if (!body.empty())
-      r += "Content-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
-           "\r\n";
-    return r + "Connection: close\r\n\r\n" + body;
+    return testnet::Request(Port(), method, target, headers, body);
   }
   RawResponse Send(const std::string& request, int timeout_ms = 30000) const {
     return Exchange(Port(), request, timeout_ms);

@@ -153,6 +153,24 @@ inline RawResponse ParseResponse(const std::string& raw) {
   return r;
 }
 
+/// "Host: 127.0.0.1:port\r\n", the Host line of every request a test sends to `port`.
+inline std::string HostHeader(int port) {
+  return "Host: 127.0.0.1:" + std::to_string(port) + "\r\n";
+}
+
+/// A request to 127.0.0.1:port: the request line, Host, `headers` (whole "Name: value\r\n"
+/// lines), Content-Type application/json and Content-Length when there is a body (or always, with
+/// `always_length`), "Connection: close" if `close`, the blank line and the body.
+inline std::string Request(int port, const std::string& method, const std::string& target,
+                           const std::string& headers = {}, const std::string& body = {},
+                           bool close = true, bool always_length = false) {
+  std::string r = method + " " + target + " HTTP/1.1\r\n" + HostHeader(port) + headers;
+  if (!body.empty() || always_length)
+    r +=
+        "Content-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) + "\r\n";
+  return r + (close ? "Connection: close\r\n\r\n" : "\r\n") + body;
+}
+
 /// Sends `request` (complete bytes) on a fresh connection and reads the answer: until the
 /// server closes, or the headers plus Content-Length bytes have arrived.
 inline RawResponse Exchange(int port, const std::string& request, int timeout_ms = 5000) {

@@ -17,6 +17,7 @@
 #include "net_support.hpp"
 #include "serve_process.hpp"
 #include "temp_dir.hpp"
+#include "timing_support.hpp"
 
 // quadlab::slow_clients_test: a unity build puts several test files in one translation unit.
 namespace quadlab::slow_clients_test {
@@ -25,14 +26,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using testnet::Connect;
 using testnet::Exchange;
+using testnet::HostHeader;
 using testnet::RawResponse;
 using testnet::SendAll;
-
-double Since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-std::string HostHeader(int port) { return "Host: 127.0.0.1:" + std::to_string(port) + "\r\n"; }
+using testtime::Since;
 
 /// Reads one whole answer (headers + Content-Length body) from `fd`, keeping what follows in
 /// `rest`. Returns "" on timeout or EOF before a whole answer.
@@ -86,13 +83,10 @@ class Protocol : public ::testing::Test {
     server_ = testing_support::StartServer(opt);
   }
   int Port() const { return server_->port(); }
+  /// Keep-alive: no "Connection: close" unless `headers` say so.
   std::string Req(const std::string& method, const std::string& target,
                   const std::string& headers = {}, const std::string& body = {}) const {
-    std::string r = method + " " + target + " HTTP/1.1\r\n" + HostHeader(Port()) + headers;
-    if (!body.empty())
-      r += "Content-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
-           "\r\n";
-    return r + "\r\n" + body;
+    return testnet::Request(Port(), method, target, headers, body, false);
   }
   std::unique_ptr<HttpServer> server_;
 };

@@ -20,6 +20,9 @@ using Clock = std::chrono::steady_clock;
 
 inline double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
+/// Seconds from `t0` to now.
+inline double Since(Clock::time_point t0) { return Seconds(Clock::now() - t0); }
+
 /// Waits until `pred` holds or `seconds` pass; returns pred().
 inline bool WaitFor(const std::function<bool()>& pred, double seconds) {
   const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
@@ -37,8 +40,8 @@ class LoadMeter {
  public:
   explicit LoadMeter(double hz = 60) : period_(1.0 / hz) {
     thread_ = std::thread([this] {
-      const auto step = std::chrono::duration_cast<Clock::duration>(
-          std::chrono::duration<double>(period_));
+      const auto step =
+          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_));
       auto next = Clock::now() + step;
       auto last = Clock::now();
       std::unique_lock lk(m_);
