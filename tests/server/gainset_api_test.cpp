@@ -41,15 +41,9 @@ Json Body(const httplib::Result& r) {
   return Json::parse(r->body, nullptr, false);
 }
 
-class GainSetApiTest : public ::testing::Test {
+class GainSetApiTest : public testing_support::DataDirServerTest<Client> {
  protected:
-  void SetUp() override {
-    server_ = StartInProcessServer(dir_.path());
-    cli_ = Client{server_->port()};
-  }
-  TempDir dir_{"quadlab_gainset_api"};
-  std::unique_ptr<HttpServer> server_;
-  Client cli_{0};
+  GainSetApiTest() : DataDirServerTest("quadlab_gainset_api") {}
 };
 
 TEST_F(GainSetApiTest, CreateReplaceGetListDelete) {

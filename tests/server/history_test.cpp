@@ -94,15 +94,9 @@ TEST(ChangeHistoryTest, IsBoundedAndANewChangeDropsTheUndoneOnes) {
 
 // --- over HTTP --------------------------------------------------------------------------------
 
-class HistoryTest : public ::testing::Test {
+class HistoryTest : public testing_support::DataDirServerTest<Client> {
  protected:
-  void SetUp() override {
-    server_ = StartInProcessServer(dir_.path());
-    cli_ = Client{server_->port()};
-  }
-  TempDir dir_{"quadlab_history"};
-  std::unique_ptr<HttpServer> server_;
-  Client cli_{0};
+  HistoryTest() : DataDirServerTest("quadlab_history") {}
 };
 
 TEST_F(HistoryTest, RecordsSourcesAndMergesADrag) {

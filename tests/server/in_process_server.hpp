@@ -1,8 +1,8 @@
 // The HTTP fixtures of the server tests: an HttpServer in the test's own process on a free port
 // (StartServer; StartInProcessServer with a data folder of the test's own, never the user's),
-// httplib request helpers for it (HttpClient, ExpectError), and SuiteServer, a fixture with one
-// server per test suite and those helpers as static members. Raw-socket requests are in
-// net_support.hpp.
+// httplib request helpers for it (HttpClient, ExpectError), SuiteServer, a fixture with one
+// server per test suite and those helpers as static members, and DataDirServerTest, a fixture
+// with a server and a data folder per test. Raw-socket requests are in net_support.hpp.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -14,6 +14,7 @@
 
 #include "codec.hpp"
 #include "http_server.hpp"
+#include "temp_dir.hpp"
 
 namespace quadlab::testing_support {
 
@@ -113,6 +114,22 @@ class SuiteServer : public ::testing::Test {
   }
 
   static inline std::unique_ptr<HttpServer> server_;
+};
+
+/// A fixture with a fresh data folder (TempDir(tag)) and a server on it per test
+/// (StartInProcessServer), and `cli_`, a `ClientT{port}` for it (an HttpClient or one derived
+/// from it). A test may restart `server_` on the same `dir_`.
+template <class ClientT>
+class DataDirServerTest : public ::testing::Test {
+ protected:
+  explicit DataDirServerTest(const std::string& tag) : dir_(tag) {}
+  void SetUp() override {
+    server_ = StartInProcessServer(dir_.path());
+    cli_ = ClientT{server_->port()};
+  }
+  TempDir dir_;
+  std::unique_ptr<HttpServer> server_;
+  ClientT cli_{0};
 };
 
 }  // namespace quadlab::testing_support
