@@ -12,10 +12,11 @@
 #include <vector>
 
 #include "http_server.hpp"
+#include "in_process_server.hpp"
 #include "net_support.hpp"
 #include "serve_process.hpp"
 #include "temp_dir.hpp"
-
+#include "timing_support.hpp"
 
 // quadlab::batch_cancel_test: a unity build puts several test files in one translation unit.
 namespace quadlab::batch_cancel_test {
@@ -26,15 +27,10 @@ using testnet::Connect;
 using testnet::Exchange;
 using testnet::RawResponse;
 using testnet::SendAll;
-
-double Since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using testtime::Since;
 
 std::string Post(int port, const std::string& target, const std::string& body) {
-  return "POST " + target + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
-         "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
-         "\r\n\r\n" + body;
+  return testnet::Request(port, "POST", target, {}, body, false, true);
 }
 
 // Long runs: many seconds each even on an idle machine (the budget's limits).
@@ -61,14 +57,11 @@ class BatchCancel : public ::testing::Test {
  protected:
   void SetUp() override {
     ServerOptions opt;
-    opt.port = 0;
     opt.max_streams = 4;
     opt.threads = 16;
     opt.max_concurrent_batches = 1;
     opt.batch_commit_ms = 200;  // the padded answer even for a run of a second
-    server_ = std::make_unique<HttpServer>(opt);
-    std::string err;
-    ASSERT_TRUE(server_->Start(&err)) << err;
+    server_ = testing_support::StartServer(opt);
   }
   int Port() const { return server_->port(); }
   std::unique_ptr<HttpServer> server_;

@@ -47,10 +47,20 @@ constexpr bool kTsan = false;
 #endif
 
 /// A connected TCP socket to 127.0.0.1:port (-1 on failure). `rcvbuf` > 0 sets SO_RCVBUF
-/// before connecting (so that the advertised window is small from the start).
-inline int Connect(int port, int rcvbuf = 0) {
+/// before connecting (so that the advertised window is small from the start); `from` (a
+/// 127.x.y.z address) binds the socket's own end to it, as a client on that address.
+inline int Connect(int port, int rcvbuf = 0, const char* from = nullptr) {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
   if (fd < 0) return -1;
+  if (from) {
+    sockaddr_in src{};
+    src.sin_family = AF_INET;
+    ::inet_pton(AF_INET, from, &src.sin_addr);
+    if (::bind(fd, reinterpret_cast<sockaddr*>(&src), sizeof src) != 0) {
+      ::close(fd);
+      return -1;
+    }
+  }
   if (rcvbuf > 0) ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
@@ -141,6 +151,24 @@ inline RawResponse ParseResponse(const std::string& raw) {
   }
   r.body = body;
   return r;
+}
+
+/// "Host: 127.0.0.1:port\r\n", the Host line of every request a test sends to `port`.
+inline std::string HostHeader(int port) {
+  return "Host: 127.0.0.1:" + std::to_string(port) + "\r\n";
+}
+
+/// A request to 127.0.0.1:port: the request line, Host, `headers` (whole "Name: value\r\n"
+/// lines), Content-Type application/json and Content-Length when there is a body (or always, with
+/// `always_length`), "Connection: close" if `close`, the blank line and the body.
+inline std::string Request(int port, const std::string& method, const std::string& target,
+                           const std::string& headers = {}, const std::string& body = {},
+                           bool close = true, bool always_length = false) {
+  std::string r = method + " " + target + " HTTP/1.1\r\n" + HostHeader(port) + headers;
+  if (!body.empty() || always_length)
+    r +=
+        "Content-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) + "\r\n";
+  return r + (close ? "Connection: close\r\n\r\n" : "\r\n") + body;
 }
 
 /// Sends `request` (complete bytes) on a fresh connection and reads the answer: until the
