@@ -1,9 +1,11 @@
 // OpenAPI 3.0 document generated from the route table and the parameter table, so that the
 // document cannot drift from what the server routes and validates.
+#include <cmath>
 #include <regex>
 
 #include "api.hpp"
 #include "gainset.hpp"
+#include "simulate_fields.hpp"
 
 namespace quadlab {
 
@@ -56,6 +58,30 @@ Json ParamPatchSchema() {
               {"description", "Parameter changes by key; all applied or none (422)."},
               {"properties", std::move(props)},
               {"additionalProperties", false}};
+}
+
+/// The batch request's fields (simulate_fields.hpp: the one description the decoder and
+/// `quadlab run` read too) set the description and the range of their properties in
+/// SimulateSpec and Sweep; what the API adds (its budgets) follows the field's own doc.
+void ApplySimulateFields(Json& sc, const DecodeLimits& lim) {
+  for (const SimulateField& f : SimulateFields()) {
+    const bool in_sweep = f.json.rfind("sweep.", 0) == 0;
+    const std::string name(in_sweep ? f.json.substr(6) : f.json);
+    Json& p = sc[in_sweep ? "Sweep" : "SimulateSpec"]["properties"][name];
+    if (p.contains("$ref")) continue;  // params, reference: their own schemas
+    const std::string extra = p.value("description", "");
+    p["description"] = f.doc + (extra.empty() ? "" : ". " + extra);
+    double lo = f.lo, hi = f.hi;
+    if (f.json == "duration") hi = lim.max_batch_duration;
+    if (f.json == "sweep.seeds") hi = static_cast<double>(lim.max_sweep_members);
+    const bool numeric = f.form == SimulateField::Form::kNumber ||
+                         (f.form == SimulateField::Form::kInteger && f.json != "seed");
+    if (numeric && std::isfinite(lo)) p["minimum"] = lo;
+    if (numeric && std::isfinite(hi)) p["maximum"] = hi;
+    if (f.form == SimulateField::Form::kWidths)
+      for (const UncertaintyField& u : kUncertaintyFields)
+        p["properties"][u.name] = {{"type", "number"}, {"minimum", f.lo}, {"maximum", f.hi}};
+  }
 }
 
 Json Schemas() {
@@ -237,8 +263,7 @@ Json Schemas() {
           {"minimum", 0},
           {"maximum", lim.max_batch_duration},
           {"description",
-           "s; absent or 0: the scenario's duration. A single run costs controllers x "
-           "duration / dt steps, at most " +
+           "A single run costs controllers x duration / dt steps, at most " +
                std::to_string(static_cast<long long>(lim.max_run_steps)) +
                " (600 s x all 4 controllers at the default dt = 0.001, a tenth of that at 1e-4); "
                "else 422 out_of_range"}}},
@@ -248,8 +273,7 @@ Json Schemas() {
           {"maxItems", lim.max_disturbances},
           {"items", Ref("DisturbanceSpec")}}},
         {"seed", {{"type", "integer"}, {"minimum", 0}}},
-        {"sample_period",
-         {{"type", "number"}, {"default", 0.01}, {"description", "s, an integer multiple of dt"}}},
+        {"sample_period", {{"type", "number"}, {"default", 0.01}}},
         {"dt", {{"type", "number"}, {"minimum", 1e-4}, {"maximum", 0.01}, {"default", 0.001}}},
         {"reference", Ref("Reference")},
         {"sweep", Ref("Sweep")}}}};
@@ -267,28 +291,10 @@ Json Schemas() {
            "?format=csv."},
       {"properties",
        {{"param_sets",
-         {{"type", "array"},
-          {"maxItems", lim.max_sweep_members},
-          {"items", Ref("ParamPatch")},
-          {"description", "one member per set (applied after params)"}}},
-        {"seeds",
-         {{"type", "integer"},
-          {"minimum", 0},
-          {"maximum", lim.max_sweep_members},
-          {"description", "Monte Carlo members per parameter set: seeds seed, seed+1, ..."}}},
-        {"uncertainty",
-         {{"type", "object"},
-          {"additionalProperties", false},
-          {"description",
-           "relative half-widths of uniform draws per member: true mass, inertia, drag = "
-           "nominal x (1 + U(-w, w)); every disturbance magnitude x (1 + U(-w, w))"},
-          {"properties",
-           {{"mass", {{"type", "number"}, {"minimum", 0}, {"maximum", 0.5}}},
-            {"inertia", {{"type", "number"}, {"minimum", 0}, {"maximum", 0.5}}},
-            {"drag", {{"type", "number"}, {"minimum", 0}, {"maximum", 0.5}}},
-            {"disturbance", {{"type", "number"}, {"minimum", 0}, {"maximum", 0.5}}}}}}},
-        {"envelope_period",
-         {{"type", "number"}, {"default", 0.1}, {"description", "s, a multiple of sample_period"}}},
+         {{"type", "array"}, {"maxItems", lim.max_sweep_members}, {"items", Ref("ParamPatch")}}},
+        {"seeds", {{"type", "integer"}, {"minimum", 0}, {"maximum", lim.max_sweep_members}}},
+        {"uncertainty", {{"type", "object"}, {"additionalProperties", false}}},
+        {"envelope_period", {{"type", "number"}, {"default", 0.1}}},
         {"envelope_columns",
          {{"type", "array"},
           {"items", {{"type", "string"}}},
@@ -296,10 +302,8 @@ Json Schemas() {
         {"counterfactual",
          {{"type", "boolean"},
           {"default", false},
-          {"description",
-           "also run each member without its last disturbance onset, for the counterfactual "
-           "peak_deviation / recovery_time (counts twice against the cost limit); without it "
-           "the summary has onset_peak_deviation / onset_recovery_time"}}}}}};
+          {"description", "counts twice against the cost limit"}}}}}};
+  ApplySimulateFields(sc, lim);
   const Json vehicle_status = StringEnum(
       {"ok", "diverged", "runaway"},
       "diverged: non-finite or absurd state; runaway: left the box of limits.box m around the "

@@ -292,5 +292,96 @@ TEST(GoldenTest, QuadlabRunOutputsAreUnchanged) {
   CompareWithGolden("run_outputs.jsonl", lines);
 }
 
+// ------------------------------------------------------------------------------ one path
+
+/// The route handler's answer to POST /api/simulate with `body` (and `format`, if given).
+ApiResponse Simulate(Api& api, const std::string& body, const std::string& format = "") {
+  for (const Route& r : api.routes()) {
+    if (r.method != "POST" || r.path != "/api/simulate") continue;
+    ApiRequest q;
+    q.method = "POST";
+    q.path = r.path;
+    q.body = body;
+    if (!format.empty()) q.query["format"] = format;
+    return r.handler(q);
+  }
+  ADD_FAILURE() << "no simulate route";
+  return {};
+}
+
+// The two doors of a batch run decode the same request and run it through the same path
+// (server/batch.hpp): the same bytes out, the same words for the same mistake.
+TEST(GoldenTest, TheCommandLineAndTheApiGiveTheSameAnswer) {
+  TempDir tmp("quadlab_doors");
+  SessionManager sessions(SessionOptions{}, 4);
+  Api api(sessions, ApiOptions{});
+  const std::string dist = R"({"kind":"step","channel":"yaw","magnitude":0.5,"start":1})";
+  struct Case {
+    std::vector<std::string> args;
+    std::string body, format;
+  };
+  const std::vector<Case> same = {
+      {{"--scenario", "paper-4.2", "--controllers", "pid-adrc,smc", "--duration", "2", "--set",
+        "adrc.roll.beta1=40", "--disturbance", dist, "--seed", "3", "--format", "json"},
+       R"({"scenario":"paper-4.2","controllers":["pid-adrc","smc"],"duration":2,"seed":3,
+           "params":{"adrc.roll.beta1":40},"disturbances":[)" +
+           dist + "]}",
+       ""},
+      {{"--duration", "1.5", "--dt", "0.002", "--sample-period", "0.02", "--format", "csv"},
+       R"({"duration":1.5,"dt":0.002,"sample_period":0.02})",
+       "csv"},
+      {{"--scenario", "paper-4.2", "--duration", "1", "--seeds", "3", "--uncertainty",
+        "mass=0.1,drag=0.2", "--counterfactual", "--envelope-period", "0.5"},
+       R"({"scenario":"paper-4.2","duration":1,"sweep":{"seeds":3,"counterfactual":true,
+           "uncertainty":{"mass":0.1,"drag":0.2},"envelope_period":0.5}})",
+       ""},
+      {{"--duration", "1", "--sweep", "pid.x.kp=0.5,0.7", "--sweep", "pid.x.kd=1,2",
+        "--envelope-columns", "x,roll"},
+       R"({"duration":1,"sweep":{"param_sets":[{"pid.x.kp":0.5,"pid.x.kd":1},
+           {"pid.x.kp":0.7,"pid.x.kd":1},{"pid.x.kp":0.5,"pid.x.kd":2},{"pid.x.kp":0.7,"pid.x.kd":2}],
+           "envelope_columns":["x","roll"]}})",
+       ""},
+  };
+  for (const Case& c : same) {
+    std::vector<std::string> args{"run", "--quiet", "--out", "-"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    const Exit e = RunQuadlab(args, tmp);
+    const ApiResponse r = Simulate(api, c.body, c.format);
+    ASSERT_EQ(e.code, 0) << e.err;
+    ASSERT_EQ(r.status, 200) << r.body;
+    EXPECT_GT(r.body.size(), 1000u);
+    EXPECT_TRUE(e.out == r.body) << c.body << "\n  cli: " << e.out.substr(0, 300)
+                                 << "\n  api: " << r.body.substr(0, 300);
+  }
+  // The same mistake: the API's message is what the command line says, after the flag.
+  const std::vector<Case> refused = {
+      {{"--dt", "0"}, R"({"dt":0})", ""},
+      {{"--sample-period", "0.0015"}, R"({"sample_period":0.0015})", ""},
+      {{"--scenario", "nope"}, R"({"scenario":"nope"})", ""},
+      {{"--controllers", "pid,pid"}, R"({"controllers":["pid","pid"]})", ""},
+      {{"--seeds", "2", "--uncertainty", "mass=0.6"},
+       R"({"sweep":{"seeds":2,"uncertainty":{"mass":0.6}}})",
+       ""},
+      {{"--seeds", "2", "--envelope-columns", "x,nope"},
+       R"({"sweep":{"seeds":2,"envelope_columns":["x","nope"]}})",
+       ""},
+      {{"--disturbance", R"({"kind":"step","channel":"up"})"},
+       R"({"disturbances":[{"kind":"step","channel":"up"}]})",
+       ""},
+  };
+  for (const Case& c : refused) {
+    std::vector<std::string> args{"run"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    const Exit e = RunQuadlab(args, tmp);
+    const ApiResponse r = Simulate(api, c.body);
+    EXPECT_EQ(e.code, 2) << c.body;
+    ASSERT_GE(r.status, 400) << c.body;
+    const std::string message = Json::parse(r.body)["error"]["message"];
+    EXPECT_NE(e.err.find(": " + message + "\n"), std::string::npos)
+        << c.body << "\n  api: " << message << "\n  cli: " << e.err;
+  }
+  sessions.StopAll();
+}
+
 }  // namespace
 }  // namespace quadlab::golden_test
