@@ -16,10 +16,6 @@ namespace {
 
 constexpr const char* kId = R"(([A-Za-z0-9_-]{1,64}))";
 
-std::string SessionPath(const std::string& tail) {
-  return std::string("/api/sessions/") + kId + tail;
-}
-
 /// Releases a counter slot on scope exit.
 struct SlotGuard {
   std::atomic<std::size_t>& n;
@@ -105,437 +101,395 @@ Result<std::shared_ptr<Session>> Api::FindSession(const ApiRequest& r) const {
   return s;
 }
 
-void Api::BuildRoutes() {
-  auto add = [this](Route r) { routes_.push_back(std::move(r)); };
-  const DecodeLimits lim = sessions_.options().limits;
+// ---------------------------------------------------------------------------------------------
+// The route table: one row per route (method, path, operation, schemas, handler). httplib's
+// routes (http_server.cpp), the OpenAPI paths (openapi.cpp) and the tests' list of endpoints
+// all read routes(); a path's regex comes from its template (PatternOf).
 
-  {
+std::string PatternOf(const std::string& path) {
+  static const std::pair<const char*, const char*> kParams[] = {
+      {"{id}", kId},                // a session
+      {"{did}", "([0-9]{1,19})"},   // a disturbance
+      {"{name}", "([^/]{1,256})"},  // a gain set (the handler checks the name's rules)
+  };
+  std::string out = path;
+  for (const auto& [param, re] : kParams)
+    for (auto at = out.find(param); at != std::string::npos; at = out.find(param))
+      out.replace(at, std::string(param).size(), re);
+  return out;
+}
+
+void Api::AddRoutes(const std::vector<RouteDecl>& table) {
+  for (const RouteDecl& d : table) {
     Route r;
-    r.method = "GET", r.path = "/", r.pattern = "/", r.operation_id = "dashboard";
-    r.summary = "The dashboard page (web/), or a placeholder when it is not installed";
-    r.content_type = "text/html";
-    r.handler = [](const ApiRequest&) {
-      ApiResponse res;
-      res.content_type = "text/html; charset=utf-8";
-      res.body = PlaceholderPage();
-      return res;
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/health", r.pattern = "/api/health";
-    r.operation_id = "health", r.summary = "Liveness and version";
-    r.response_schema = "Health";
-    r.handler = [this, lim](const ApiRequest& q) {
-      // Open to everyone, but without a valid token it says only that the server is up.
-      if (q.role == Role::kNone) return JsonResponse(200, Json{{"status", "ok"}});
-      return JsonResponse(
-          200,
-          Json{{"status", "ok"},
-               {"version", opt_.version},
-               {"instance", opt_.instance},
-               {"sessions", sessions_.List().size()},
-               {"streams", open_streams.load()},
-               {"limits",
-                {{"time_scale", {{"min", lim.min_time_scale}, {"max", lim.max_time_scale}}}}}});
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/whoami", r.pattern = "/api/whoami";
-    r.operation_id = "whoami";
-    r.summary = "The caller's role (operator or viewer) and whether this server needs a token";
-    r.response_schema = "WhoAmI";
-    r.handler = [](const ApiRequest& q) {
-      return JsonResponse(200, Json{{"role", RoleName(q.role)},
-                                    {"token_required", q.token_required},
-                                    {"can_write", q.role == Role::kOperator}});
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/openapi.json", r.pattern = "/api/openapi.json";
-    r.operation_id = "openapi", r.summary = "This OpenAPI 3 document";
-    r.handler = [this](const ApiRequest&) {
-      ApiResponse res;
-      res.body = openapi_;
-      return res;
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/scenarios", r.pattern = "/api/scenarios";
-    r.operation_id = "listScenarios", r.summary = "Scenario presets";
-    r.handler = [](const ApiRequest&) { return JsonResponse(200, ScenariosToJson()); };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/controllers", r.pattern = "/api/controllers";
-    r.operation_id = "listControllers", r.summary = "Controller kinds with descriptions";
-    r.handler = [](const ApiRequest&) { return JsonResponse(200, ControllersToJson()); };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/params", r.pattern = "/api/params";
-    r.operation_id = "paramTable", r.summary = "The parameter table with default values";
-    r.response_schema = "ParamList";
-    r.handler = [](const ApiRequest&) { return JsonResponse(200, ParamsToJson(Params{})); };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/sessions", r.pattern = "/api/sessions";
-    r.operation_id = "listSessions", r.summary = "Live sessions";
-    r.handler = [this](const ApiRequest&) {
-      Json list = Json::array();
-      for (const auto& s : sessions_.List()) list.push_back(SessionInfoToJson(s->Info()));
-      return JsonResponse(200, list);
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "POST", r.path = "/api/sessions", r.pattern = "/api/sessions";
-    r.operation_id = "createSession", r.summary = "Create a live session";
-    r.request_schema = "SessionSpec", r.success = 201;
-    r.handler = [this, lim](const ApiRequest& q) {
-      auto spec = DecodeSessionSpec(q.body, lim);
-      if (!spec) return ErrorResponse(spec.error());
-      auto s = sessions_.Create(spec.value());
-      if (!s) return ErrorResponse(s.error());
-      auto res = JsonResponse(
-          201, Json{{"id", s.value()->id()}, {"session", SessionInfoToJson(s.value()->Info())}});
-      res.headers.emplace_back("Location", "/api/sessions/" + s.value()->id());
-      return res;
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/sessions/{id}", r.pattern = SessionPath("");
-    r.operation_id = "getSession", r.summary = "Snapshot (the frame schema, without samples)";
-    r.response_schema = "Frame";
-    r.handler = [this](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      ApiResponse res;
-      res.body = s.value()->Snapshot();
-      return res;
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "DELETE", r.path = "/api/sessions/{id}", r.pattern = SessionPath("");
-    r.operation_id = "deleteSession", r.summary = "Delete a session (not `default`)";
-    r.handler = [this](const ApiRequest& q) {
-      const std::string id = q.captures.at(0);
-      if (auto e = sessions_.Delete(id)) return ErrorResponse(*e);
-      return JsonResponse(200, Json{{"id", id}, {"deleted", true}});
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/sessions/{id}/params", r.pattern = SessionPath("/params");
-    r.operation_id = "getParams", r.summary = "The parameter table with the current values";
-    r.response_schema = "ParamList";
-    r.handler = [this](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      return JsonResponse(200, s.value()->ParamsJson());
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/sessions/{id}/params/history",
-    r.pattern = SessionPath("/params/history");
-    r.operation_id = "paramHistory";
-    r.summary =
-        "Accepted parameter changes (last 1000; source from X-QuadLab-Source, drags merged), "
-        "with the undo cursor";
-    r.response_schema = "ParamHistory";
-    r.handler = [this](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      return JsonResponse(200, s.value()->ParamHistoryJson());
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "PATCH", r.path = "/api/sessions/{id}/params", r.pattern = SessionPath("/params");
-    r.operation_id = "patchParams";
-    r.summary = "Change parameters: all applied, or none and 422 listing every error";
-    r.request_schema = "ParamPatch";
-    r.handler = [this, lim](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      auto patch = DecodeParamPatch(q.body, lim);
-      if (!patch) return ErrorResponse(patch.error());
-      auto out = s.value()->PatchParams(patch.value(), SourceOf(q, "api"), ActorRole(q));
-      if (!out) return ErrorResponse(out.error());
-      return JsonResponse(200, out.value());
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/sessions/{id}/params/bandwidth",
-    r.pattern = SessionPath("/params/bandwidth");
-    r.operation_id = "getBandwidths";
-    r.summary =
-        "The observer and controller bandwidths (wo, wc) and b0 the current ADRC and LADRC "
-        "attitude gains correspond to (src/tuning.hpp)";
-    r.response_schema = "Bandwidths";
-    r.handler = [this](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      Json bw;
-      s.value()->WithSimulation([&](const Simulation& sim) { bw = BandwidthsJson(sim.params()); });
-      return JsonResponse(200, Json{{"session", s.value()->id()}, {"bandwidths", std::move(bw)}});
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "POST", r.path = "/api/sessions/{id}/params/bandwidth",
-    r.pattern = SessionPath("/params/bandwidth");
-    r.operation_id = "tuneByBandwidth";
-    r.summary =
-        "Tune by bandwidth: wo, wc, b0 per attitude axis turned into the ADRC or LADRC gains "
-        "(beta = 3wo, 3wo^2, wo^3; kp = wc^2, kd = 2wc; linear-zone equivalent for fal) and "
-        "applied as ONE parameter change (one undo)";
-    r.request_schema = "BandwidthRequest";
-    r.response_schema = "BandwidthResult";
-    r.handler = [this](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      const std::string body(q.body);
-      auto out = s.value()->PatchParamsFrom(
-          [&](const Params& p) { return DecodeBandwidthRequest(body, p); }, SourceOf(q, "api"),
-          ActorRole(q));
-      if (!out) return ErrorResponse(out.error());
-      Json j = std::move(out.value());
-      s.value()->WithSimulation(
-          [&](const Simulation& sim) { j["bandwidths"] = BandwidthsJson(sim.params()); });
-      return JsonResponse(200, j);
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "POST", r.path = "/api/sessions/{id}/reference",
-    r.pattern = SessionPath("/reference");
-    r.operation_id = "setReference", r.summary = "Set-point {x, y, z, yaw} (any subset)";
-    r.request_schema = "Reference";
-    r.handler = [this, lim](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      auto ref = DecodeReference(q.body, lim);
-      if (!ref) return ErrorResponse(ref.error());
-      auto out = s.value()->SetReference(ref.value());
-      if (!out) return ErrorResponse(out.error());
-      return JsonResponse(200, out.value());
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/sessions/{id}/disturbances",
-    r.pattern = SessionPath("/disturbances");
-    r.operation_id = "listDisturbances", r.summary = "Disturbances of the session";
-    r.handler = [this](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      return JsonResponse(200, s.value()->DisturbancesJson());
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "POST", r.path = "/api/sessions/{id}/disturbances",
-    r.pattern = SessionPath("/disturbances");
-    r.operation_id = "addDisturbance", r.summary = "Add a disturbance (no start: now)";
-    r.request_schema = "DisturbanceSpec", r.success = 201;
-    r.handler = [this](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      auto spec = DecodeDisturbance(q.body, s.value()->Time());
-      if (!spec) return ErrorResponse(spec.error());
-      auto id = s.value()->AddDisturbance(spec.value());
-      if (!id) return ErrorResponse(id.error());
-      return JsonResponse(201, Json{{"id", id.value()}});
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "DELETE", r.path = "/api/sessions/{id}/disturbances",
-    r.pattern = SessionPath("/disturbances");
-    r.operation_id = "clearDisturbances", r.summary = "Clear every disturbance";
-    r.handler = [this](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      s.value()->ClearDisturbances();
-      return JsonResponse(200, Json{{"cleared", true}});
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "DELETE", r.path = "/api/sessions/{id}/disturbances/{did}",
-    r.pattern = SessionPath("/disturbances/([0-9]{1,19})");
-    r.operation_id = "deleteDisturbance", r.summary = "Remove one disturbance";
-    r.handler = [this](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      const std::string& text = q.captures.at(1);
-      std::uint64_t did = 0;
-      auto rc = std::from_chars(text.data(), text.data() + text.size(), did);
-      if (rc.ec != std::errc() || !s.value()->RemoveDisturbance(did))
-        return ErrorResponse(MakeError(404, "not_found", "no disturbance " + text, "did"));
-      return JsonResponse(200, Json{{"id", did}, {"deleted", true}});
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "POST", r.path = "/api/sessions/{id}/control", r.pattern = SessionPath("/control");
-    r.operation_id = "control";
-    r.summary =
-        "pause | resume | reset | step (steps) | load (scenario, controllers, seed) | undo | "
-        "redo | revert (to: a change id); time_scale";
-    r.request_schema = "Control", r.response_schema = "Status";
-    r.handler = [this, lim](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      auto c = DecodeControl(q.body, lim);
-      if (!c) return ErrorResponse(c.error());
-      auto out = s.value()->Control(c.value(), ActorRole(q));
-      if (!out) return ErrorResponse(out.error());
-      return JsonResponse(200, out.value());
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/sessions/{id}/history", r.pattern = SessionPath("/history");
-    r.operation_id = "history", r.summary = "Recorded samples (ring buffer), JSON or CSV";
-    r.query = {"format", "since"};
-    r.response_schema = "Series";
-    r.handler = [this](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      auto fmt = Format(q);
-      if (!fmt) return ErrorResponse(fmt.error());
-      auto it = q.query.find("since");
-      auto since = DecodeSince(it == q.query.end() ? std::string_view() : it->second);
-      if (!since) return ErrorResponse(since.error());
-      BatchMeta meta;
-      auto runs = s.value()->History(since.value(), &meta);
-      ApiResponse res;
-      if (fmt.value() == "csv") {
-        res.content_type = "text/csv; charset=utf-8";
-        res.body = EncodeSeriesCsv(runs);
-      } else {
-        res.body = EncodeSeriesJson(runs, meta);
-      }
-      return res;
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/sessions/{id}/events", r.pattern = SessionPath("/events");
-    r.operation_id = "events";
-    r.summary = "Server-Sent Events: frame (~60 Hz, id = seq), params, status; heartbeats";
-    r.content_type = "text/event-stream", r.streaming = true;
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "POST", r.path = "/api/analyze", r.pattern = "/api/analyze";
-    r.operation_id = "analyze";
-    r.summary =
-        "Linear analysis at hover (or the vehicle's current point): closed-loop poles, loop "
-        "transfer broken at each plant input with gain/phase margins, disturbance responses, "
-        "linear zones (docs/analysis.md)";
-    r.request_schema = "AnalyzeRequest", r.response_schema = "AnalyzeResult";
-    r.handler = [this, lim](const ApiRequest& q) {
-      auto out = RunAnalyze(q.body, sessions_, lim);
-      if (!out) return ErrorResponse(out.error());
-      return JsonResponse(200, out.value());
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "POST", r.path = "/api/simulate", r.pattern = "/api/simulate";
-    r.operation_id = "simulate";
-    r.summary =
-        "Batch run faster than real time: series + metrics per vehicle (JSON or CSV); with "
-        "\"sweep\": many runs on all cores, per-run metrics, percentiles and envelopes";
-    r.request_schema = "SimulateSpec", r.response_schema = "SimulateResult";
-    r.query = {"format"};
-    r.batch = true;
-    r.handler = [this, lim](const ApiRequest& q) {
-      auto fmt = Format(q);
-      if (!fmt) return ErrorResponse(fmt.error());
-      auto spec = DecodeSimulateSpec(q.body, lim);
-      if (!spec) return ErrorResponse(spec.error());
-      if (++active_batches_ > opt_.max_concurrent_batches) {
-        --active_batches_;
-        return ErrorResponse(
-            MakeError(503, "limit_reached", "too many batch runs at once; retry shortly"));
-      }
-      SlotGuard guard{active_batches_};
-      // Cancelled (the client went away, or shutdown): the slot is free as soon as the core
-      // has stopped, within a few thousand steps. Nobody reads this answer.
-      const auto cancelled = [] {
-        return ErrorResponse(MakeError(
-            503, "cancelled", "the run was cancelled (the client went away or the server stops)"));
+    r.method = d.method;
+    r.path = d.path;
+    r.pattern = PatternOf(d.path);
+    r.operation_id = d.operation_id;
+    r.summary = d.summary;
+    r.request_schema = d.request;
+    r.response_schema = d.response;
+    r.query = d.query;
+    r.success = d.success;
+    r.content_type = d.content_type;
+    r.streaming = d.streaming;
+    r.batch = d.batch;
+    if (d.handler) {
+      r.handler = [this, h = d.handler](const ApiRequest& q) { return h(*this, q); };
+    } else if (d.on_session) {
+      // The session of {id} first: 404 if there is none.
+      r.handler = [this, h = d.on_session](const ApiRequest& q) {
+        auto s = FindSession(q);
+        if (!s) return ErrorResponse(s.error());
+        return h(*this, q, *s.value());
       };
-      if (spec.value().sweep) {
-        if (fmt.value() == "csv")
-          return ErrorResponse(MakeError(
-              422, "invalid", "format=csv is not available for a sweep (JSON only)", "format"));
-        Result<SweepOutcome> out = MakeError(500, "internal", "internal error");
-        try {
-          out = RunSimulateSweep(spec.value(), 0, q.cancel);
-        } catch (const RunCancelled&) {
-          return cancelled();
-        }
-        if (!out) return ErrorResponse(out.error());
-        const SweepOutcome& o = out.value();
-        return JsonResponse(200, SweepToJson(o.spec, o.members, o.envelope));
-      }
-      BatchMeta meta;
-      Result<std::vector<SeriesResult>> runs = MakeError(500, "internal", "internal error");
-      try {
-        runs = RunSimulate(spec.value(), &meta, q.cancel);
-      } catch (const RunCancelled&) {
-        return cancelled();
-      }
-      if (!runs) return ErrorResponse(runs.error());
-      ApiResponse res;
-      if (fmt.value() == "csv") {
-        res.content_type = "text/csv; charset=utf-8";
-        res.body = EncodeSeriesCsv(runs.value());
-      } else {
-        res.body = EncodeSeriesJson(runs.value(), meta);
-      }
-      return res;
-    };
-    add(std::move(r));
+    }
+    routes_.push_back(std::move(r));
   }
+}
+
+namespace {
+
+/// A handler's Result as an answer: the JSON with `status`, or the error.
+ApiResponse Answer(const Result<Json>& r, int status = 200) {
+  return r ? JsonResponse(status, r.value()) : ErrorResponse(r.error());
+}
+
+ApiResponse Body(std::string body) {
+  ApiResponse res;
+  res.body = std::move(body);
+  return res;
+}
+
+ApiResponse Series(const std::string& format, const std::vector<SeriesResult>& runs,
+                   const BatchMeta& meta) {
+  ApiResponse res;
+  if (format == "csv") {
+    res.content_type = "text/csv; charset=utf-8";
+    res.body = EncodeSeriesCsv(runs);
+  } else {
+    res.body = EncodeSeriesJson(runs, meta);
+  }
+  return res;
+}
+
+}  // namespace
+
+void Api::BuildRoutes() {
+  using Q = const ApiRequest&;
+  AddRoutes({
+      {.method = "GET",
+       .path = "/",
+       .operation_id = "dashboard",
+       .summary = "The dashboard page (web/), or a placeholder when it is not installed",
+       .content_type = "text/html",
+       .handler =
+           [](Api&, Q) {
+             ApiResponse res = Body(PlaceholderPage());
+             res.content_type = "text/html; charset=utf-8";
+             return res;
+           }},
+      {.method = "GET",
+       .path = "/api/health",
+       .operation_id = "health",
+       .summary = "Liveness and version",
+       .response = "Health",
+       .handler = [](Api& a, Q q) { return JsonResponse(200, a.HealthJson(q.role)); }},
+      {.method = "GET",
+       .path = "/api/whoami",
+       .operation_id = "whoami",
+       .summary = "The caller's role (operator or viewer) and whether this server needs a token",
+       .response = "WhoAmI",
+       .handler =
+           [](Api&, Q q) {
+             return JsonResponse(200, Json{{"role", RoleName(q.role)},
+                                           {"token_required", q.token_required},
+                                           {"can_write", q.role == Role::kOperator}});
+           }},
+      {.method = "GET",
+       .path = "/api/openapi.json",
+       .operation_id = "openapi",
+       .summary = "This OpenAPI 3 document",
+       .handler = [](Api& a, Q) { return Body(a.openapi_); }},
+      {.method = "GET",
+       .path = "/api/scenarios",
+       .operation_id = "listScenarios",
+       .summary = "Scenario presets",
+       .handler = [](Api&, Q) { return JsonResponse(200, ScenariosToJson()); }},
+      {.method = "GET",
+       .path = "/api/controllers",
+       .operation_id = "listControllers",
+       .summary = "Controller kinds with descriptions",
+       .handler = [](Api&, Q) { return JsonResponse(200, ControllersToJson()); }},
+      {.method = "GET",
+       .path = "/api/params",
+       .operation_id = "paramTable",
+       .summary = "The parameter table with default values",
+       .response = "ParamList",
+       .handler = [](Api&, Q) { return JsonResponse(200, ParamsToJson(Params{})); }},
+      {.method = "GET",
+       .path = "/api/sessions",
+       .operation_id = "listSessions",
+       .summary = "Live sessions",
+       .handler =
+           [](Api& a, Q) {
+             Json list = Json::array();
+             for (const auto& s : a.sessions_.List()) list.push_back(SessionInfoToJson(s->Info()));
+             return JsonResponse(200, list);
+           }},
+      {.method = "POST",
+       .path = "/api/sessions",
+       .operation_id = "createSession",
+       .summary = "Create a live session",
+       .request = "SessionSpec",
+       .success = 201,
+       .handler =
+           [](Api& a, Q q) {
+             auto spec = DecodeSessionSpec(q.body, a.limits());
+             if (!spec) return ErrorResponse(spec.error());
+             auto s = a.sessions_.Create(spec.value());
+             if (!s) return ErrorResponse(s.error());
+             auto res = JsonResponse(201, Json{{"id", s.value()->id()},
+                                               {"session", SessionInfoToJson(s.value()->Info())}});
+             res.headers.emplace_back("Location", "/api/sessions/" + s.value()->id());
+             return res;
+           }},
+      {.method = "GET",
+       .path = "/api/sessions/{id}",
+       .operation_id = "getSession",
+       .summary = "Snapshot (the frame schema, without samples)",
+       .response = "Frame",
+       .on_session = [](Api&, Q, Session& s) { return Body(s.Snapshot()); }},
+      {.method = "DELETE",
+       .path = "/api/sessions/{id}",
+       .operation_id = "deleteSession",
+       .summary = "Delete a session (not `default`)",
+       .handler =
+           [](Api& a, Q q) {
+             const std::string id = q.captures.at(0);
+             if (auto e = a.sessions_.Delete(id)) return ErrorResponse(*e);
+             return JsonResponse(200, Json{{"id", id}, {"deleted", true}});
+           }},
+      {.method = "GET",
+       .path = "/api/sessions/{id}/params",
+       .operation_id = "getParams",
+       .summary = "The parameter table with the current values",
+       .response = "ParamList",
+       .on_session = [](Api&, Q, Session& s) { return JsonResponse(200, s.ParamsJson()); }},
+      {.method = "GET",
+       .path = "/api/sessions/{id}/params/history",
+       .operation_id = "paramHistory",
+       .summary = "Accepted parameter changes (last 1000; source from X-QuadLab-Source, drags "
+                  "merged), with the undo cursor",
+       .response = "ParamHistory",
+       .on_session = [](Api&, Q, Session& s) { return JsonResponse(200, s.ParamHistoryJson()); }},
+      {.method = "PATCH",
+       .path = "/api/sessions/{id}/params",
+       .operation_id = "patchParams",
+       .summary = "Change parameters: all applied, or none and 422 listing every error",
+       .request = "ParamPatch",
+       .on_session =
+           [](Api& a, Q q, Session& s) {
+             auto patch = DecodeParamPatch(q.body, a.limits());
+             if (!patch) return ErrorResponse(patch.error());
+             return Answer(s.PatchParams(patch.value(), SourceOf(q, "api"), ActorRole(q)));
+           }},
+      {.method = "GET",
+       .path = "/api/sessions/{id}/params/bandwidth",
+       .operation_id = "getBandwidths",
+       .summary = "The observer and controller bandwidths (wo, wc) and b0 the current ADRC and "
+                  "LADRC attitude gains correspond to (src/tuning.hpp)",
+       .response = "Bandwidths",
+       .on_session =
+           [](Api&, Q, Session& s) {
+             Json bw;
+             s.WithSimulation([&](const Simulation& sim) { bw = BandwidthsJson(sim.params()); });
+             return JsonResponse(200, Json{{"session", s.id()}, {"bandwidths", std::move(bw)}});
+           }},
+      {.method = "POST",
+       .path = "/api/sessions/{id}/params/bandwidth",
+       .operation_id = "tuneByBandwidth",
+       .summary = "Tune by bandwidth: wo, wc, b0 per attitude axis turned into the ADRC or LADRC "
+                  "gains (beta = 3wo, 3wo^2, wo^3; kp = wc^2, kd = 2wc; linear-zone equivalent "
+                  "for fal) and applied as ONE parameter change (one undo)",
+       .request = "BandwidthRequest",
+       .response = "BandwidthResult",
+       .on_session =
+           [](Api&, Q q, Session& s) {
+             const std::string body(q.body);
+             auto out =
+                 s.PatchParamsFrom([&](const Params& p) { return DecodeBandwidthRequest(body, p); },
+                                   SourceOf(q, "api"), ActorRole(q));
+             if (!out) return ErrorResponse(out.error());
+             Json j = std::move(out.value());
+             s.WithSimulation(
+                 [&](const Simulation& sim) { j["bandwidths"] = BandwidthsJson(sim.params()); });
+             return JsonResponse(200, j);
+           }},
+      {.method = "POST",
+       .path = "/api/sessions/{id}/reference",
+       .operation_id = "setReference",
+       .summary = "Set-point {x, y, z, yaw} (any subset)",
+       .request = "Reference",
+       .on_session =
+           [](Api& a, Q q, Session& s) {
+             auto ref = DecodeReference(q.body, a.limits());
+             if (!ref) return ErrorResponse(ref.error());
+             return Answer(s.SetReference(ref.value()));
+           }},
+      {.method = "GET",
+       .path = "/api/sessions/{id}/disturbances",
+       .operation_id = "listDisturbances",
+       .summary = "Disturbances of the session",
+       .on_session = [](Api&, Q, Session& s) { return JsonResponse(200, s.DisturbancesJson()); }},
+      {.method = "POST",
+       .path = "/api/sessions/{id}/disturbances",
+       .operation_id = "addDisturbance",
+       .summary = "Add a disturbance (no start: now)",
+       .request = "DisturbanceSpec",
+       .success = 201,
+       .on_session =
+           [](Api&, Q q, Session& s) {
+             auto spec = DecodeDisturbance(q.body, s.Time());
+             if (!spec) return ErrorResponse(spec.error());
+             auto id = s.AddDisturbance(spec.value());
+             if (!id) return ErrorResponse(id.error());
+             return JsonResponse(201, Json{{"id", id.value()}});
+           }},
+      {.method = "DELETE",
+       .path = "/api/sessions/{id}/disturbances",
+       .operation_id = "clearDisturbances",
+       .summary = "Clear every disturbance",
+       .on_session =
+           [](Api&, Q, Session& s) {
+             s.ClearDisturbances();
+             return JsonResponse(200, Json{{"cleared", true}});
+           }},
+      {.method = "DELETE",
+       .path = "/api/sessions/{id}/disturbances/{did}",
+       .operation_id = "deleteDisturbance",
+       .summary = "Remove one disturbance",
+       .on_session =
+           [](Api&, Q q, Session& s) {
+             const std::string& text = q.captures.at(1);
+             std::uint64_t did = 0;
+             auto rc = std::from_chars(text.data(), text.data() + text.size(), did);
+             if (rc.ec != std::errc() || !s.RemoveDisturbance(did))
+               return ErrorResponse(MakeError(404, "not_found", "no disturbance " + text, "did"));
+             return JsonResponse(200, Json{{"id", did}, {"deleted", true}});
+           }},
+      {.method = "POST",
+       .path = "/api/sessions/{id}/control",
+       .operation_id = "control",
+       .summary = "pause | resume | reset | step (steps) | load (scenario, controllers, seed) | "
+                  "undo | redo | revert (to: a change id); time_scale",
+       .request = "Control",
+       .response = "Status",
+       .on_session =
+           [](Api& a, Q q, Session& s) {
+             auto c = DecodeControl(q.body, a.limits());
+             if (!c) return ErrorResponse(c.error());
+             return Answer(s.Control(c.value(), ActorRole(q)));
+           }},
+      {.method = "GET",
+       .path = "/api/sessions/{id}/history",
+       .operation_id = "history",
+       .summary = "Recorded samples (ring buffer), JSON or CSV",
+       .response = "Series",
+       .query = {"format", "since"},
+       .on_session =
+           [](Api&, Q q, Session& s) {
+             auto fmt = Format(q);
+             if (!fmt) return ErrorResponse(fmt.error());
+             auto it = q.query.find("since");
+             auto since = DecodeSince(it == q.query.end() ? std::string_view() : it->second);
+             if (!since) return ErrorResponse(since.error());
+             BatchMeta meta;
+             const auto runs = s.History(since.value(), &meta);
+             return Series(fmt.value(), runs, meta);
+           }},
+      {.method = "GET",
+       .path = "/api/sessions/{id}/events",
+       .operation_id = "events",
+       .summary = "Server-Sent Events: frame (~60 Hz, id = seq), params, status; heartbeats",
+       .content_type = "text/event-stream",
+       .streaming = true},
+      {.method = "POST",
+       .path = "/api/analyze",
+       .operation_id = "analyze",
+       .summary = "Linear analysis at hover (or the vehicle's current point): closed-loop "
+                  "poles, loop transfer broken at each plant input with gain/phase margins, "
+                  "disturbance responses, linear zones (docs/analysis.md)",
+       .request = "AnalyzeRequest",
+       .response = "AnalyzeResult",
+       .handler = [](Api& a, Q q) { return Answer(RunAnalyze(q.body, a.sessions_, a.limits())); }},
+      {.method = "POST",
+       .path = "/api/simulate",
+       .operation_id = "simulate",
+       .summary = "Batch run faster than real time: series + metrics per vehicle (JSON or CSV); "
+                  "with \"sweep\": many runs on all cores, per-run metrics, percentiles and "
+                  "envelopes",
+       .request = "SimulateSpec",
+       .response = "SimulateResult",
+       .query = {"format"},
+       .batch = true,
+       .handler = [](Api& a, Q q) { return a.Simulate(q); }},
+  });
+}
+
+ApiResponse Api::Simulate(const ApiRequest& q) {
+  auto fmt = Format(q);
+  if (!fmt) return ErrorResponse(fmt.error());
+  auto spec = DecodeSimulateSpec(q.body, limits());
+  if (!spec) return ErrorResponse(spec.error());
+  if (++active_batches_ > opt_.max_concurrent_batches) {
+    --active_batches_;
+    return ErrorResponse(
+        MakeError(503, "limit_reached", "too many batch runs at once; retry shortly"));
+  }
+  SlotGuard guard{active_batches_};
+  // Cancelled (the client went away, or shutdown): the slot is free as soon as the core has
+  // stopped, within a few thousand steps. Nobody reads this answer.
+  const auto cancelled = [] {
+    return ErrorResponse(MakeError(
+        503, "cancelled", "the run was cancelled (the client went away or the server stops)"));
+  };
+  if (spec.value().sweep) {
+    if (fmt.value() == "csv")
+      return ErrorResponse(MakeError(
+          422, "invalid", "format=csv is not available for a sweep (JSON only)", "format"));
+    Result<SweepOutcome> out = MakeError(500, "internal", "internal error");
+    try {
+      out = RunSimulateSweep(spec.value(), 0, q.cancel);
+    } catch (const RunCancelled&) {
+      return cancelled();
+    }
+    if (!out) return ErrorResponse(out.error());
+    const SweepOutcome& o = out.value();
+    return JsonResponse(200, SweepToJson(o.spec, o.members, o.envelope));
+  }
+  BatchMeta meta;
+  Result<std::vector<SeriesResult>> runs = MakeError(500, "internal", "internal error");
+  try {
+    runs = RunSimulate(spec.value(), &meta, q.cancel);
+  } catch (const RunCancelled&) {
+    return cancelled();
+  }
+  if (!runs) return ErrorResponse(runs.error());
+  return Series(fmt.value(), runs.value(), meta);
+}
+
+Json Api::HealthJson(Role role) const {
+  // Open to everyone, but without a valid token it says only that the server is up.
+  if (role == Role::kNone) return Json{{"status", "ok"}};
+  const DecodeLimits lim = limits();
+  return Json{
+      {"status", "ok"},
+      {"version", opt_.version},
+      {"instance", opt_.instance},
+      {"sessions", sessions_.List().size()},
+      {"streams", open_streams.load()},
+      {"limits", {{"time_scale", {{"min", lim.min_time_scale}, {"max", lim.max_time_scale}}}}}};
 }
 
 }  // namespace quadlab

@@ -68,6 +68,32 @@ struct Route {
   std::function<ApiResponse(const ApiRequest&)> handler;
 };
 
+class Api;
+class Session;
+
+/// One row of the route table (Api::BuildRoutes): what a Route is, without its regex (made
+/// from the path's template by PatternOf) and with the handler as a plain function. A handler
+/// is either `handler` or `on_session`, which gets the session of {id} (404 when there is none).
+struct RouteDecl {
+  const char* method{"GET"};
+  const char* path{""};  // OpenAPI template: {id} a session, {did} a disturbance, {name} a gain set
+  const char* operation_id{""};
+  const char* summary{""};
+  const char* request{""};   // components/schemas name of the JSON body, or ""
+  const char* response{""};  // components/schemas name of the success body, or ""
+  int success{200};
+  std::vector<std::string> query{};
+  const char* content_type{"application/json"};
+  bool streaming{false};
+  bool batch{false};
+  ApiResponse (*handler)(Api&, const ApiRequest&){nullptr};
+  ApiResponse (*on_session)(Api&, const ApiRequest&, Session&){nullptr};
+};
+
+/// The router's regex of a path template ("/api/sessions/{id}" ->
+/// "/api/sessions/([A-Za-z0-9_-]{1,64})").
+std::string PatternOf(const std::string& path);
+
 struct ApiOptions {
   std::size_t max_concurrent_batches{2};  // POST /api/simulate running at once
   std::string version{"0.0.0"};
@@ -97,6 +123,10 @@ class Api {
  private:
   void BuildRoutes();
   void BuildGainSetRoutes();  // gainset_api.cpp (gain sets and POST /api/compare)
+  void AddRoutes(const std::vector<RouteDecl>& table);
+  ApiResponse Simulate(const ApiRequest& q);  // POST /api/simulate
+  Json HealthJson(Role role) const;
+  DecodeLimits limits() const { return sessions_.options().limits; }
   Result<Json> RunCompare(const std::string& body);
   Result<std::shared_ptr<Session>> FindSession(const ApiRequest& r) const;
 

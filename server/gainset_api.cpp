@@ -307,185 +307,176 @@ Result<Json> Api::RunCompare(const std::string& body) {
 // ---------------------------------------------------------------------------------------------
 
 void Api::BuildGainSetRoutes() {
-  auto add = [this](Route r) { routes_.push_back(std::move(r)); };
-  const DecodeLimits lim = sessions_.options().limits;
-  constexpr const char* kName = R"(/api/gainsets/([^/]{1,256}))";
-
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/gainsets", r.pattern = "/api/gainsets";
-    r.operation_id = "listGainSets";
-    r.summary = "Saved gain sets: name, note, times, how many values differ from the defaults";
-    r.response_schema = "GainSetList";
-    r.handler = [this](const ApiRequest&) {
-      auto store = store_;
-      if (!store) return ErrorResponse(MakeError(503, "no_store", "no gain-set store"));
-      try {
-        Json list = Json::array();
-        for (const auto& rec : store->List()) list.push_back(GainSetToJson(rec, false));
-        return JsonResponse(200, list);
-      } catch (const sql::SqliteError& e) {
-        return ErrorResponse(StoreError(e));
-      }
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "GET", r.path = "/api/gainsets/{name}", r.pattern = kName;
-    r.operation_id = "getGainSet";
-    r.summary = "One gain set: every controller key's value (defaults for keys it lacks)";
-    r.response_schema = "GainSet";
-    r.handler = [this](const ApiRequest& q) {
-      const std::string name = q.captures.at(0);
-      if (auto e = CheckReadableName(name)) return ErrorResponse(*e);
-      auto store = store_;
-      if (!store) return ErrorResponse(MakeError(503, "no_store", "no gain-set store"));
-      try {
-        auto rec = store->Get(name);
-        if (!rec) return ErrorResponse(MakeError(404, "not_found", "no gain set '" + name + "'"));
-        return JsonResponse(200, GainSetToJson(*rec, true));
-      } catch (const sql::SqliteError& e) {
-        return ErrorResponse(StoreError(e));
-      }
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "PUT", r.path = "/api/gainsets/{name}", r.pattern = kName;
-    r.operation_id = "putGainSet";
-    r.summary =
-        "Create (201) or replace (200) a gain set from params (keys left out: defaults) or a "
-        "session's current values (from_session)";
-    r.request_schema = "GainSetPut", r.response_schema = "GainSet";
-    r.handler = [this, lim](const ApiRequest& q) {
-      const std::string name = q.captures.at(0);
-      if (std::string why = GainSetNameError(name); !why.empty()) {
-        if (IsReservedGainSetName(name)) why = "'" + name + "' is a name the server keeps";
-        return ErrorResponse(MakeError(400, "bad_name", why, "name"));
-      }
-      auto put = DecodeGainSetPut(q.body, lim);
-      if (!put) return ErrorResponse(put.error());
-      auto store = store_;
-      if (!store) return ErrorResponse(MakeError(503, "no_store", "no gain-set store"));
-      GainSetRecord rec;
-      if (put.value().from_session) {
-        auto s = sessions_.Find(*put.value().from_session);
-        if (!s)
-          return ErrorResponse(MakeError(
-              404, "not_found", "no session '" + *put.value().from_session + "'", "from_session"));
-        rec = s->GainSetSnapshot();
-        rec.name = name;
-        rec.note = put.value().note;
-      } else {
-        auto made = GainSetFromPut(name, put.value());
-        if (!made) return ErrorResponse(made.error());
-        rec = std::move(made.value());
-      }
-      try {
-        const bool created = store->Put(rec);
-        auto back = store->Get(name);
-        if (!back) return ErrorResponse(MakeError(500, "storage_error", "lost after writing"));
-        auto res = JsonResponse(created ? 201 : 200, GainSetToJson(*back, true));
-        if (created) res.headers.emplace_back("Location", "/api/gainsets/" + name);
-        return res;
-      } catch (const sql::SqliteError& e) {
-        return ErrorResponse(StoreError(e));
-      }
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "DELETE", r.path = "/api/gainsets/{name}", r.pattern = kName;
-    r.operation_id = "deleteGainSet", r.summary = "Delete a gain set";
-    r.handler = [this](const ApiRequest& q) {
-      const std::string name = q.captures.at(0);
-      if (auto e = CheckReadableName(name)) return ErrorResponse(*e);
-      auto store = store_;
-      if (!store) return ErrorResponse(MakeError(503, "no_store", "no gain-set store"));
-      try {
-        if (!store->Delete(name))
-          return ErrorResponse(MakeError(404, "not_found", "no gain set '" + name + "'"));
-        return JsonResponse(200, Json{{"name", name}, {"deleted", true}});
-      } catch (const sql::SqliteError& e) {
-        return ErrorResponse(StoreError(e));
-      }
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "POST", r.path = "/api/compare", r.pattern = "/api/compare";
-    r.operation_id = "compare";
-    r.summary =
-        "A/B comparison: two batch runs (gain set, params or a session's values) with the very "
-        "same scenario, seed and disturbance realisation; series, metrics and their deltas";
-    r.request_schema = "CompareSpec", r.response_schema = "CompareResult";
-    r.handler = [this](const ApiRequest& q) {
-      if (++active_batches_ > opt_.max_concurrent_batches) {
-        --active_batches_;
-        return ErrorResponse(
-            MakeError(503, "limit_reached", "too many batch runs at once; retry shortly"));
-      }
-      struct Release {
-        std::atomic<std::size_t>& n;
-        ~Release() { --n; }
-      } release{active_batches_};
-      auto out = RunCompare(q.body);
-      if (!out) return ErrorResponse(out.error());
-      return JsonResponse(200, out.value());
-    };
-    add(std::move(r));
-  }
-  {
-    Route r;
-    r.method = "POST", r.path = "/api/sessions/{id}/gainset",
-    r.pattern = R"(/api/sessions/([A-Za-z0-9_-]{1,64})/gainset)";
-    r.operation_id = "applyGainSet";
-    r.summary =
-        "Apply a saved gain set to a live session: all or nothing, like PATCH params (same "
-        "params event)";
-    r.request_schema = "GainSetApply";
-    r.handler = [this](const ApiRequest& q) {
-      auto s = FindSession(q);
-      if (!s) return ErrorResponse(s.error());
-      auto body = ParseJsonBody(q.body);
-      if (!body) return ErrorResponse(body.error());
-      const Json& j = body.value();
-      if (!j.is_object() || !j.contains("name") || !j["name"].is_string())
-        return ErrorResponse(
-            MakeError(400, "bad_type", "the body must be {\"name\": ...}", "name"));
-      for (auto it = j.begin(); it != j.end(); ++it)
-        if (it.key() != "name")
-          return ErrorResponse(MakeError(400, "unknown_field",
-                                         "unknown field '" + it.key().substr(0, 64) + "'",
-                                         it.key().substr(0, 64)));
-      const std::string name = j["name"].get<std::string>();
-      if (auto e = CheckReadableName(name)) return ErrorResponse(*e);
-      auto store = store_;
-      if (!store) return ErrorResponse(MakeError(503, "no_store", "no gain-set store"));
-      std::optional<GainSetRecord> rec;
-      try {
-        rec = store->Get(name);
-      } catch (const sql::SqliteError& e) {
-        return ErrorResponse(StoreError(e));
-      }
-      if (!rec)
-        return ErrorResponse(MakeError(404, "not_found", "no gain set '" + name + "'", "name"));
-      const ResolvedGains g = ResolveStoredGains(rec->values);
-      ParamPatchRequest patch;
-      patch.values = g.values;
-      auto out = s.value()->PatchParams(patch, "gainset:" + name, ActorRole(q));
-      if (!out) return ErrorResponse(out.error());
-      Json res = out.value();
-      res["gainset"] = name;
-      res["warnings"] = g.warnings;
-      return JsonResponse(200, res);
-    };
-    add(std::move(r));
-  }
+  using Q = const ApiRequest&;
+  AddRoutes({
+      {.method = "GET",
+       .path = "/api/gainsets",
+       .operation_id = "listGainSets",
+       .summary = "Saved gain sets: name, note, times, how many values differ from the defaults",
+       .response = "GainSetList",
+       .handler =
+           [](Api& a, Q) {
+             auto store = a.store_;
+             if (!store) return ErrorResponse(MakeError(503, "no_store", "no gain-set store"));
+             try {
+               Json list = Json::array();
+               for (const auto& rec : store->List()) list.push_back(GainSetToJson(rec, false));
+               return JsonResponse(200, list);
+             } catch (const sql::SqliteError& e) {
+               return ErrorResponse(StoreError(e));
+             }
+           }},
+      {.method = "GET",
+       .path = "/api/gainsets/{name}",
+       .operation_id = "getGainSet",
+       .summary = "One gain set: every controller key's value (defaults for keys it lacks)",
+       .response = "GainSet",
+       .handler =
+           [](Api& a, Q q) {
+             const std::string name = q.captures.at(0);
+             if (auto e = CheckReadableName(name)) return ErrorResponse(*e);
+             auto store = a.store_;
+             if (!store) return ErrorResponse(MakeError(503, "no_store", "no gain-set store"));
+             try {
+               auto rec = store->Get(name);
+               if (!rec)
+                 return ErrorResponse(MakeError(404, "not_found", "no gain set '" + name + "'"));
+               return JsonResponse(200, GainSetToJson(*rec, true));
+             } catch (const sql::SqliteError& e) {
+               return ErrorResponse(StoreError(e));
+             }
+           }},
+      {.method = "PUT",
+       .path = "/api/gainsets/{name}",
+       .operation_id = "putGainSet",
+       .summary =
+           "Create (201) or replace (200) a gain set from params (keys left out: defaults) or a "
+           "session's current values (from_session)",
+       .request = "GainSetPut",
+       .response = "GainSet",
+       .handler =
+           [](Api& a, Q q) {
+             const std::string name = q.captures.at(0);
+             if (std::string why = GainSetNameError(name); !why.empty()) {
+               if (IsReservedGainSetName(name)) why = "'" + name + "' is a name the server keeps";
+               return ErrorResponse(MakeError(400, "bad_name", why, "name"));
+             }
+             auto put = DecodeGainSetPut(q.body, a.limits());
+             if (!put) return ErrorResponse(put.error());
+             auto store = a.store_;
+             if (!store) return ErrorResponse(MakeError(503, "no_store", "no gain-set store"));
+             GainSetRecord rec;
+             if (put.value().from_session) {
+               auto s = a.sessions_.Find(*put.value().from_session);
+               if (!s)
+                 return ErrorResponse(MakeError(404, "not_found",
+                                                "no session '" + *put.value().from_session + "'",
+                                                "from_session"));
+               rec = s->GainSetSnapshot();
+               rec.name = name;
+               rec.note = put.value().note;
+             } else {
+               auto made = GainSetFromPut(name, put.value());
+               if (!made) return ErrorResponse(made.error());
+               rec = std::move(made.value());
+             }
+             try {
+               const bool created = store->Put(rec);
+               auto back = store->Get(name);
+               if (!back)
+                 return ErrorResponse(MakeError(500, "storage_error", "lost after writing"));
+               auto res = JsonResponse(created ? 201 : 200, GainSetToJson(*back, true));
+               if (created) res.headers.emplace_back("Location", "/api/gainsets/" + name);
+               return res;
+             } catch (const sql::SqliteError& e) {
+               return ErrorResponse(StoreError(e));
+             }
+           }},
+      {.method = "DELETE",
+       .path = "/api/gainsets/{name}",
+       .operation_id = "deleteGainSet",
+       .summary = "Delete a gain set",
+       .handler =
+           [](Api& a, Q q) {
+             const std::string name = q.captures.at(0);
+             if (auto e = CheckReadableName(name)) return ErrorResponse(*e);
+             auto store = a.store_;
+             if (!store) return ErrorResponse(MakeError(503, "no_store", "no gain-set store"));
+             try {
+               if (!store->Delete(name))
+                 return ErrorResponse(MakeError(404, "not_found", "no gain set '" + name + "'"));
+               return JsonResponse(200, Json{{"name", name}, {"deleted", true}});
+             } catch (const sql::SqliteError& e) {
+               return ErrorResponse(StoreError(e));
+             }
+           }},
+      {.method = "POST",
+       .path = "/api/compare",
+       .operation_id = "compare",
+       .summary =
+           "A/B comparison: two batch runs (gain set, params or a session's values) with the very "
+           "same scenario, seed and disturbance realisation; series, metrics and their deltas",
+       .request = "CompareSpec",
+       .response = "CompareResult",
+       .handler =
+           [](Api& a, Q q) {
+             if (++a.active_batches_ > a.opt_.max_concurrent_batches) {
+               --a.active_batches_;
+               return ErrorResponse(
+                   MakeError(503, "limit_reached", "too many batch runs at once; retry shortly"));
+             }
+             struct Release {
+               std::atomic<std::size_t>& n;
+               ~Release() { --n; }
+             } release{a.active_batches_};
+             auto out = a.RunCompare(q.body);
+             if (!out) return ErrorResponse(out.error());
+             return JsonResponse(200, out.value());
+           }},
+      {.method = "POST",
+       .path = "/api/sessions/{id}/gainset",
+       .operation_id = "applyGainSet",
+       .summary =
+           "Apply a saved gain set to a live session: all or nothing, like PATCH params (same "
+           "params event)",
+       .request = "GainSetApply",
+       .on_session =
+           [](Api& a, Q q, Session& s) {
+             auto body = ParseJsonBody(q.body);
+             if (!body) return ErrorResponse(body.error());
+             const Json& j = body.value();
+             if (!j.is_object() || !j.contains("name") || !j["name"].is_string())
+               return ErrorResponse(
+                   MakeError(400, "bad_type", "the body must be {\"name\": ...}", "name"));
+             for (auto it = j.begin(); it != j.end(); ++it)
+               if (it.key() != "name")
+                 return ErrorResponse(MakeError(400, "unknown_field",
+                                                "unknown field '" + it.key().substr(0, 64) + "'",
+                                                it.key().substr(0, 64)));
+             const std::string name = j["name"].get<std::string>();
+             if (auto e = CheckReadableName(name)) return ErrorResponse(*e);
+             auto store = a.store_;
+             if (!store) return ErrorResponse(MakeError(503, "no_store", "no gain-set store"));
+             std::optional<GainSetRecord> rec;
+             try {
+               rec = store->Get(name);
+             } catch (const sql::SqliteError& e) {
+               return ErrorResponse(StoreError(e));
+             }
+             if (!rec)
+               return ErrorResponse(
+                   MakeError(404, "not_found", "no gain set '" + name + "'", "name"));
+             const ResolvedGains g = ResolveStoredGains(rec->values);
+             ParamPatchRequest patch;
+             patch.values = g.values;
+             auto out = s.PatchParams(patch, "gainset:" + name, ActorRole(q));
+             if (!out) return ErrorResponse(out.error());
+             Json res = out.value();
+             res["gainset"] = name;
+             res["warnings"] = g.warnings;
+             return JsonResponse(200, res);
+           }},
+  });
 }
 
 }  // namespace quadlab
