@@ -234,11 +234,9 @@ MUTATIONS = [
     M("frame-z3-is-z2", "server/codec.cpp",
       [('{"eso_z3", Num(ai.eso_z3)}', '{"eso_z3", Num(ai.eso_z2)}')],
       binary=SERVER, what="the frame's z3 is z2"),
-    M("metrics-rise-settling-swapped", "server/codec.cpp",
-      [('return Json{{"rise_time", Num(m.rise_time)},\n              {"settling_time", '
-        'Num(m.settling_time)},',
-        'return Json{{"rise_time", Num(m.settling_time)},\n              {"settling_time", '
-        'Num(m.rise_time)},')],
+    M("metrics-rise-settling-swapped", "src/metrics.hpp",
+      [('{"rise_time", &AxisMetrics::rise_time},\n    {"settling_time", &AxisMetrics::settling_time},',
+        '{"rise_time", &AxisMetrics::settling_time},\n    {"settling_time", &AxisMetrics::rise_time},')],
       binary=SERVER, ci=True, what="rise and settling time swapped in the metrics JSON"),
     M("csv-roll-pitch-swapped", "server/codec.cpp",
       [("AppendCsvNumber(out, SampleValue(s, c));",

@@ -24,6 +24,17 @@ std::string Join(const std::vector<std::string>& v) {
   return out;
 }
 
+/// "a, b, c" of a list of ids (the enum <-> string tables).
+template <class List>
+std::string JoinIds(const List& ids) {
+  std::string out;
+  for (const auto& id : ids) {
+    if (!out.empty()) out += ", ";
+    out += std::string(id);
+  }
+  return out;
+}
+
 std::string FieldPath(std::string_view path, std::string_view key) {
   if (path.empty()) return std::string(key);
   std::string out(path);
@@ -242,42 +253,20 @@ Json Num(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 // ---------------------------------------------------------------------------------------------
 
 const std::vector<std::string>& MetricNames() {
-  static const std::vector<std::string> names = {"rise_time",
-                                                 "settling_time",
-                                                 "overshoot",
-                                                 "steady_state_error",
-                                                 "iae",
-                                                 "ise",
-                                                 "itae",
-                                                 "effort",
-                                                 "tv",
-                                                 "peak_deviation",
-                                                 "recovery_time",
-                                                 "peak_error",
-                                                 "error_recovery_time",
-                                                 "onset_peak_deviation",
-                                                 "onset_recovery_time"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (const MetricField& f : kMetricFields) v.emplace_back(f.name);
+    return v;
+  }();
   return names;
 }
 
 Json AxisMetricsToJson(const AxisMetrics& m) {
-  return Json{{"rise_time", Num(m.rise_time)},
-              {"settling_time", Num(m.settling_time)},
-              {"overshoot", Num(m.overshoot)},
-              {"steady_state_error", Num(m.steady_state_error)},
-              {"iae", Num(m.iae)},
-              {"ise", Num(m.ise)},
-              {"itae", Num(m.itae)},
-              {"effort", Num(m.effort)},
-              {"tv", Num(m.tv)},
-              {"peak_deviation", Num(m.peak_deviation)},
-              {"recovery_time", Num(m.recovery_time)},
-              {"peak_error", Num(m.peak_error)},
-              {"error_recovery_time", Num(m.error_recovery_time)},
-              {"onset_peak_deviation", Num(m.onset_peak_deviation)},
-              {"onset_recovery_time", Num(m.onset_recovery_time)},
-              {"segment_start", Num(m.segment_start)},
-              {"disturbance_onset", Num(m.disturbance_onset)}};
+  Json j = Json::object();
+  for (const MetricField& f : kMetricFields) j[f.name] = Num(m.*f.member);
+  j["segment_start"] = Num(m.segment_start);
+  j["disturbance_onset"] = Num(m.disturbance_onset);
+  return j;
 }
 
 Json MetricsToJson(const std::array<AxisMetrics, 6>& m) {
@@ -718,11 +707,10 @@ Result<DisturbanceSpec> DecodeDisturbanceJson(const Json& j, double now, std::st
     if (!channel) return MakeError(422, "invalid", fc + " is required", fc);
     auto k = ParseDisturbanceKind(*kind);
     if (!k) {
-      return MakeError(422, "invalid",
-                       fk + " must be one of step, impulse, gust, sine, noise, dryden", fk);
+      return MakeError(422, "invalid", fk + " must be one of " + JoinIds(kDisturbanceKindIds), fk);
     }
     auto c = ParseChannel(*channel);
-    if (!c) return MakeError(422, "invalid", fc + " must be one of x, y, z, roll, pitch, yaw", fc);
+    if (!c) return MakeError(422, "invalid", fc + " must be one of " + JoinIds(kChannelIds), fc);
     s.kind = *k;
     s.channel = *c;
     const DisturbanceLimits dl{};
@@ -1070,26 +1058,8 @@ Result<SimulateSpec> DecodeSimulateSpec(std::string_view body, const DecodeLimit
 }
 
 std::string_view ActionId(ControlRequest::Action a) {
-  switch (a) {
-    case ControlRequest::Action::kNone:
-      return "none";
-    case ControlRequest::Action::kPause:
-      return "pause";
-    case ControlRequest::Action::kResume:
-      return "resume";
-    case ControlRequest::Action::kReset:
-      return "reset";
-    case ControlRequest::Action::kStep:
-      return "step";
-    case ControlRequest::Action::kLoad:
-      return "load";
-    case ControlRequest::Action::kUndo:
-      return "undo";
-    case ControlRequest::Action::kRedo:
-      return "redo";
-    case ControlRequest::Action::kRevert:
-      return "revert";
-  }
+  for (const auto& [id, action] : kControlActions)
+    if (action == a) return id;
   return "none";
 }
 
@@ -1108,27 +1078,14 @@ Result<ControlRequest> DecodeControl(std::string_view body, const DecodeLimits& 
     std::optional<std::string> action;
     if (auto e = ReadString(j, "", "action", action)) return *e;
     if (action) {
-      if (*action == "pause")
-        c.action = A::kPause;
-      else if (*action == "resume")
-        c.action = A::kResume;
-      else if (*action == "reset")
-        c.action = A::kReset;
-      else if (*action == "step")
-        c.action = A::kStep;
-      else if (*action == "load")
-        c.action = A::kLoad;
-      else if (*action == "undo")
-        c.action = A::kUndo;
-      else if (*action == "redo")
-        c.action = A::kRedo;
-      else if (*action == "revert")
-        c.action = A::kRevert;
-      else
-        return MakeError(422, "invalid",
-                         "action must be one of pause, resume, reset, step, load, undo, redo, "
-                         "revert",
-                         "action");
+      bool known = false;
+      for (const auto& [id, a] : kControlActions)
+        if (*action == id) c.action = a, known = true;
+      if (!known) {
+        std::vector<std::string_view> ids;
+        for (const auto& entry : kControlActions) ids.push_back(entry.first);
+        return MakeError(422, "invalid", "action must be one of " + JoinIds(ids), "action");
+      }
     }
     if (j.contains("to") != (c.action == A::kRevert))
       return MakeError(422, "invalid", "\"to\" (a change id) goes with action \"revert\" only",

@@ -251,6 +251,16 @@ struct ControlRequest {
   // reset only: do it only if nobody uses the session (Session::Control); answers "reset".
   bool if_unused{false};
 };
+/// The control actions by wire name (decoder, ActionId and the OpenAPI enum read this list).
+inline constexpr std::array<std::pair<std::string_view, ControlRequest::Action>, 8>
+    kControlActions = {{{"pause", ControlRequest::Action::kPause},
+                        {"resume", ControlRequest::Action::kResume},
+                        {"reset", ControlRequest::Action::kReset},
+                        {"step", ControlRequest::Action::kStep},
+                        {"load", ControlRequest::Action::kLoad},
+                        {"undo", ControlRequest::Action::kUndo},
+                        {"redo", ControlRequest::Action::kRedo},
+                        {"revert", ControlRequest::Action::kRevert}}};
 std::string_view ActionId(ControlRequest::Action a);
 Result<ControlRequest> DecodeControl(std::string_view body, const DecodeLimits& lim = {});
 

@@ -21,6 +21,17 @@ Json StringEnum(const std::vector<std::string>& values, const std::string& descr
   return Json{{"type", "string"}, {"enum", values}, {"description", description}};
 }
 
+template <class List>
+std::vector<std::string> Ids(const List& ids) {
+  return std::vector<std::string>(ids.begin(), ids.end());
+}
+
+std::vector<std::string> ActionIds() {
+  std::vector<std::string> ids;
+  for (const auto& entry : kControlActions) ids.emplace_back(entry.first);
+  return ids;
+}
+
 std::vector<std::string> ControllerIdList() {
   std::vector<std::string> ids;
   for (auto k : kAllControllers) ids.emplace_back(ControllerId(k));
@@ -157,8 +168,8 @@ Json Schemas() {
       {"required", {"kind", "channel"}},
       {"additionalProperties", false},
       {"properties",
-       {{"kind", StringEnum({"step", "impulse", "gust", "sine", "noise", "dryden"}, "signal")},
-        {"channel", StringEnum({"x", "y", "z", "roll", "pitch", "yaw"}, "channel")},
+       {{"kind", StringEnum(Ids(kDisturbanceKindIds), "signal")},
+        {"channel", StringEnum(Ids(kChannelIds), "channel")},
         {"magnitude",
          {{"type", "number"},
           {"minimum", -dl.max_magnitude},
@@ -431,7 +442,7 @@ Json Schemas() {
   }
   {
     // POST /api/analyze (server/analysis_api.cpp, docs/analysis.md).
-    const Json axes = StringEnum({"x", "y", "z", "roll", "pitch", "yaw"}, "axis");
+    const Json axes = StringEnum(Ids(kAxisNames), "axis");
     const Json nums = {{"type", "array"}, {"items", {{"type", "number"}, {"nullable", true}}}};
     const Json nnum = {{"type", "number"}, {"nullable", true}};
     const Json response = {{"type", "object"},
@@ -510,10 +521,9 @@ Json Schemas() {
       {"type", "object"},
       {"additionalProperties", false},
       {"properties",
-       {{"action",
-         StringEnum({"pause", "resume", "reset", "step", "load", "undo", "redo", "revert"},
-                    "what to do; undo/redo walk the change history "
-                    "(GET .../params/history), revert returns to change `to`")},
+       {{"action", StringEnum(ActionIds(),
+                              "what to do; undo/redo walk the change history "
+                              "(GET .../params/history), revert returns to change `to`")},
         {"to",
          {{"type", "integer"},
           {"minimum", 0},

@@ -11,8 +11,6 @@
 namespace quadlab {
 
 namespace {
-constexpr std::string_view kKindIds[] = {"step", "impulse", "gust", "sine", "noise", "dryden"};
-constexpr std::string_view kChannelIds[] = {"x", "y", "z", "roll", "pitch", "yaw"};
 
 // splitmix64 finaliser: a good 64-bit mix, used as a counter-based generator.
 std::uint64_t Mix(std::uint64_t z) {
@@ -26,15 +24,17 @@ double Uniform01(std::uint64_t bits) {  // (0, 1], never 0 so log() is safe
 }
 }  // namespace
 
-std::string_view DisturbanceKindId(DisturbanceKind k) { return kKindIds[static_cast<int>(k)]; }
+std::string_view DisturbanceKindId(DisturbanceKind k) {
+  return kDisturbanceKindIds[static_cast<std::size_t>(k)];
+}
 std::optional<DisturbanceKind> ParseDisturbanceKind(std::string_view id) {
-  for (int i = 0; i < 6; ++i)
-    if (kKindIds[i] == id) return static_cast<DisturbanceKind>(i);
+  for (std::size_t i = 0; i < kDisturbanceKindIds.size(); ++i)
+    if (kDisturbanceKindIds[i] == id) return static_cast<DisturbanceKind>(i);
   return std::nullopt;
 }
-std::string_view ChannelId(Channel c) { return kChannelIds[static_cast<int>(c)]; }
+std::string_view ChannelId(Channel c) { return kChannelIds[static_cast<std::size_t>(c)]; }
 std::optional<Channel> ParseChannel(std::string_view id) {
-  for (int i = 0; i < 6; ++i)
+  for (std::size_t i = 0; i < kChannelIds.size(); ++i)
     if (kChannelIds[i] == id) return static_cast<Channel>(i);
   return std::nullopt;
 }

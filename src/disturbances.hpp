@@ -2,6 +2,7 @@
 // step and held over it, so every vehicle of a comparison sees the very same realisation.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -14,6 +15,11 @@
 namespace quadlab {
 
 enum class DisturbanceKind { kStep = 0, kImpulse, kGust, kSine, kNoise, kDryden };
+/// The wire names of the kinds and channels, in enum order (the one list of each).
+inline constexpr std::array<std::string_view, 6> kDisturbanceKindIds = {
+    "step", "impulse", "gust", "sine", "noise", "dryden"};
+inline constexpr std::array<std::string_view, 6> kChannelIds = {"x",    "y",     "z",
+                                                                "roll", "pitch", "yaw"};
 std::string_view DisturbanceKindId(DisturbanceKind k);  // "step", "impulse", "gust", ...
 std::optional<DisturbanceKind> ParseDisturbanceKind(std::string_view id);
 std::string_view ChannelId(Channel c);  // "x", "y", "z", "roll", "pitch", "yaw"

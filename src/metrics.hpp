@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -22,6 +23,30 @@ struct AxisMetrics {
   double segment_start{std::numeric_limits<double>::quiet_NaN()};
   double disturbance_onset{std::numeric_limits<double>::quiet_NaN()};
 };
+
+/// The metrics by name, in the wire format's order (every encoder, the OpenAPI schema and the
+/// sweep summary read this list). segment_start and disturbance_onset are times, not metrics.
+struct MetricField {
+  const char* name;
+  double AxisMetrics::*member;
+};
+inline constexpr std::array<MetricField, 15> kMetricFields = {{
+    {"rise_time", &AxisMetrics::rise_time},
+    {"settling_time", &AxisMetrics::settling_time},
+    {"overshoot", &AxisMetrics::overshoot},
+    {"steady_state_error", &AxisMetrics::steady_state_error},
+    {"iae", &AxisMetrics::iae},
+    {"ise", &AxisMetrics::ise},
+    {"itae", &AxisMetrics::itae},
+    {"effort", &AxisMetrics::effort},
+    {"tv", &AxisMetrics::tv},
+    {"peak_deviation", &AxisMetrics::peak_deviation},
+    {"recovery_time", &AxisMetrics::recovery_time},
+    {"peak_error", &AxisMetrics::peak_error},
+    {"error_recovery_time", &AxisMetrics::error_recovery_time},
+    {"onset_peak_deviation", &AxisMetrics::onset_peak_deviation},
+    {"onset_recovery_time", &AxisMetrics::onset_recovery_time},
+}};
 
 /// Step-response and error metrics of one axis since the last reference change.
 ///  rise_time: 10 % -> 90 % of the step; settling_time: from the segment start to the last exit
