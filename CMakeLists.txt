@@ -26,7 +26,7 @@ add_compile_options(-Wall -Wextra)
 # links the runtime but is not instrumented: GCC 12 spent 100 s on one server test file with
 # both sanitizers at -O1 (23 s without; 2 cores, measured), and the checks belong on the code
 # the tests drive. UBSan's null, alignment and vptr checks are off: they doubled the compile
-# time of the library sources (server/codec.cpp 95 s -> 59 s), a null dereference is still
+# time of the library sources (server/wire/codec.cpp 95 s -> 59 s, before its split), a null dereference is still
 # reported by ASan as a SEGV with its stack, x86-64 has no alignment traps, and nothing here
 # relies on dynamic_cast across hierarchies. The checks that matter for a simulator stay:
 # signed overflow, shifts, bounds, division by zero, bool/enum loads, unreachable, return.
@@ -60,11 +60,11 @@ if(QUADLAB_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
-# server/openapi.cpp is one large nlohmann::json literal and no logic, built when the document
+# server/wire/openapi.cpp is one large nlohmann::json literal and no logic, built when the document
 # is asked for: GCC 12 spent 94 s on it at -O3, over 15 min instrumented at -O2 and 70 s
 # instrumented at -O0 (2 cores, measured). -O0 and no sanitizer keep it seconds; it stays out
 # of the unity batches, whose other sources keep the build's optimisation and checks.
-set_source_files_properties(server/openapi.cpp PROPERTIES COMPILE_OPTIONS "-O0;-fno-sanitize=all"
+set_source_files_properties(server/wire/openapi.cpp PROPERTIES COMPILE_OPTIONS "-O0;-fno-sanitize=all"
                                                           SKIP_UNITY_BUILD_INCLUSION ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -97,12 +97,19 @@ target_link_libraries(quadlab_baseline_c PUBLIC m)
 quadlab_sanitize(quadlab_baseline_c)
 
 # --- server, JSON codec, CLI -------------------------------------------------
-file(GLOB QUADLAB_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.cpp
-     ${CMAKE_SOURCE_DIR}/server/store/*.cpp)
-list(REMOVE_ITEM QUADLAB_SERVER_SOURCES ${CMAKE_SOURCE_DIR}/server/main.cpp)
+# server/ in folders (docs/architecture.md): wire/ the messages (decode, encode, OpenAPI), http/
+# the httplib adapter and guards, live/ the sessions, api/ the route table and its handlers,
+# batch/ simulate and sweeps, cli/ the commands, store/ SQLite; main.cpp is the binary.
+set(QUADLAB_SERVER_DIRS wire http live api batch cli store)
+set(QUADLAB_SERVER_SOURCES)
+set(QUADLAB_SERVER_INCLUDES ${CMAKE_SOURCE_DIR}/server)
+foreach(dir ${QUADLAB_SERVER_DIRS})
+  file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/${dir}/*.cpp)
+  list(APPEND QUADLAB_SERVER_SOURCES ${_sources})
+  list(APPEND QUADLAB_SERVER_INCLUDES ${CMAKE_SOURCE_DIR}/server/${dir})
+endforeach()
 add_library(quadlab_server STATIC ${QUADLAB_SERVER_SOURCES})
-target_include_directories(quadlab_server PUBLIC ${CMAKE_SOURCE_DIR}/server
-                                                  ${CMAKE_SOURCE_DIR}/server/store)
+target_include_directories(quadlab_server PUBLIC ${QUADLAB_SERVER_INCLUDES})
 target_compile_definitions(quadlab_server PUBLIC QUADLAB_VERSION="${PROJECT_VERSION}"
                                                  QUADLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(quadlab_server PUBLIC quadlab_core nlohmann_json::nlohmann_json

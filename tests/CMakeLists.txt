@@ -79,9 +79,10 @@ if(QUADLAB_FUZZ)
   # uses it), which alone took clang minutes with the fuzzer's instrumentation.
   set(FUZZ_CORE_SOURCES ${QUADLAB_CORE_SOURCES})
   list(REMOVE_ITEM FUZZ_CORE_SOURCES ${CMAKE_SOURCE_DIR}/src/analysis.cpp)
-  add_executable(decode_fuzz fuzz/decode_fuzz.cpp ${CMAKE_SOURCE_DIR}/server/codec.cpp
-                             ${CMAKE_SOURCE_DIR}/server/simulate_fields.cpp ${FUZZ_CORE_SOURCES})
-  target_include_directories(decode_fuzz PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/server)
+  file(GLOB FUZZ_WIRE_SOURCES ${CMAKE_SOURCE_DIR}/server/wire/*.cpp)  # the whole wire layer
+  list(REMOVE_ITEM FUZZ_WIRE_SOURCES ${CMAKE_SOURCE_DIR}/server/wire/openapi.cpp)
+  add_executable(decode_fuzz fuzz/decode_fuzz.cpp ${FUZZ_WIRE_SOURCES} ${FUZZ_CORE_SOURCES})
+  target_include_directories(decode_fuzz PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/server/wire)
   target_link_libraries(decode_fuzz PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
   target_compile_options(decode_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(decode_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
