@@ -22,6 +22,7 @@
 #include <string>
 
 #include "batch.hpp"
+#include "cli_usage.hpp"
 #include "codec.hpp"
 #include "format.hpp"
 #include "gainset.hpp"
@@ -266,45 +267,6 @@ std::string RangeText(const SimulateField& f, const DecodeLimits& lim) {
   return " (in [" + FormatG(lo, 6) + ", " + FormatG(hi, 6) + "])";
 }
 
-/// `text` wrapped at `width` columns, every line after the first indented by `indent`.
-std::string Wrap(const std::string& text, std::size_t indent, std::size_t width) {
-  std::string out, line;
-  std::istringstream words(text);
-  for (std::string w; words >> w;) {
-    if (!line.empty() && indent + line.size() + 1 + w.size() > width) {
-      out += line + "\n" + std::string(indent, ' ');
-      line.clear();
-    }
-    line += (line.empty() ? "" : " ") + w;
-  }
-  return out + line;
-}
-
-/// The usage text, generated from the options (and so from SimulateFields()): one line per
-/// flag, its metavariable, its doc wrapped at 96 columns, grouped as declared.
-std::string Usage(const CLI::App& app) {
-  constexpr std::size_t kCol = 25, kWidth = 96;
-  std::string out = "usage: quadlab run [options]\n\n" + app.get_description() + "\n";
-  std::vector<std::string> groups;
-  const auto listed = [&](const CLI::Option* o) { return o != app.get_help_ptr(); };
-  for (const CLI::Option* o : app.get_options())
-    if (listed(o) && std::find(groups.begin(), groups.end(), o->get_group()) == groups.end())
-      groups.push_back(o->get_group());
-  for (const std::string& g : groups) {
-    out += "\n" + g + ":\n";
-    for (const CLI::Option* o : app.get_options()) {
-      if (!listed(o) || o->get_group() != g) continue;
-      std::string head = "  " + o->get_name();
-      if (o->get_type_size() != 0 && !o->get_type_name().empty()) head += " " + o->get_type_name();
-      head += std::string(head.size() + 1 < kCol ? kCol - head.size() : 1, ' ');
-      if (head.size() > kCol) head += "\n" + std::string(kCol, ' ');
-      out += head + Wrap(o->get_description(), kCol, kWidth) + "\n";
-    }
-  }
-  out += std::string("  -h, --help") + std::string(kCol - 12, ' ') + "this text\n";
-  return out + "\n" + app.get_footer();
-}
-
 /// What the command line says besides the request.
 struct RunOptions {
   std::string format, out, gainset, data_dir;
@@ -371,7 +333,7 @@ int Run(const std::vector<std::string>& args) {
   try {
     app.parse(argv_rev);
   } catch (const CLI::CallForHelp&) {
-    std::fputs(Usage(app).c_str(), stdout);
+    std::fputs(CliUsage(app).c_str(), stdout);
     return 0;
   } catch (const CLI::ParseError& e) {
     throw UsageError(std::string(e.what()) + " (see --help)");

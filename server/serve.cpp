@@ -1,4 +1,5 @@
-// `quadlab serve`: argument parsing, signals, and the server's lifetime.
+// `quadlab serve`: argument parsing (CLI11; every flag declared once in ServeFlags, the usage
+// text generated from them), signals, and the server's lifetime.
 #include "serve.hpp"
 
 #include <arpa/inet.h>
@@ -8,53 +9,50 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 
 #include "auth.hpp"
+#include "cli_usage.hpp"
+#include "format.hpp"
 #include "http_server.hpp"
 
 namespace quadlab {
 
 namespace {
 
-void ServeUsage(std::FILE* f) {
-  std::fprintf(
-      f,
-      "usage: quadlab serve [options]\n"
-      "  --port N                 TCP port (default 8080; 0 = any free port)\n"
-      "  --bind ADDR              address to bind (default 127.0.0.1, loopback only)\n"
-      "  --web-root DIR           folder served at / (default: the source tree's web/)\n"
-      "  --allow-host NAME        accept this Host header too (repeatable; DNS-rebinding guard)\n"
-      "  --max-streams N          open SSE streams before 503 (default 128)\n"
-      "  --threads N              HTTP worker threads (default max-streams + 32)\n"
-      "  --max-sessions N         live sessions, default included (default 16)\n"
-      "  --max-disturbances N     disturbances per session (default 64)\n"
-      "  --max-batch-duration S   longest POST /api/simulate run in seconds (default 600); a run\n"
-      "                           may cost S / 0.001 x 4 vehicle-steps (a smaller dt: shorter)\n"
-      "  --history S              seconds of samples kept per session (default 120)\n"
-      "  --max-body BYTES         request body cap (default 262144)\n"
-      "  --data DIR               data folder: DIR/quadlab.db holds the gain sets (default\n"
-      "                           $XDG_DATA_HOME/quadlab, else ~/.local/share/quadlab)\n"
-      "  --log                    access log on stderr (never shows a token)\n"
-      "Access control (docs/security.md): beyond loopback every /api request needs a token;\n"
-      "on loopback only when one is given. Precedence: --token > --token-file > QUADLAB_TOKEN\n"
-      "> the token kept in DATA/token (made at first use, mode 0600, so links survive a\n"
-      "restart). Tokens: 16-256 characters of A-Z a-z 0-9 - . _ ~ + / =\n"
-      "  --token TOKEN            the operator token (visible to other users in `ps`: prefer\n"
-      "                           --token-file or QUADLAB_TOKEN on a shared machine)\n"
-      "  --token-file FILE        read the operator token from FILE's first line\n"
-      "  --viewer-token TOKEN     the read-only viewer token (also visible in `ps`; else\n"
-      "                           QUADLAB_VIEWER_TOKEN, else kept in DATA/viewer-token)\n"
-      "  --new-token              replace the kept tokens with new ones (old links stop working)\n"
-      "  --cookie-secure          mark the token cookie Secure (behind an https proxy)\n"
-      "The start-up lines print the operator and viewer links (http://HOST:PORT/?token=...).\n"
-      "Exit status: 0 after SIGINT/SIGTERM; 2 on bad arguments, an unusable token or an\n"
-      "unusable data folder.\n");
-}
+constexpr const char* kServerGroup = "Server";
+constexpr const char* kLimitsGroup = "Limits";
+constexpr const char* kAccessGroup = "Access control (see below)";
+
+/// Said after the options in `quadlab serve --help`.
+constexpr const char* kServeFooter =
+    R"(Access control (docs/security.md): beyond loopback every /api request needs a token;
+on loopback only when one is given. Precedence: --token > --token-file > QUADLAB_TOKEN
+> the token kept in DATA/token (made at first use, mode 0600, so links survive a
+restart). Tokens: 16-256 characters of A-Z a-z 0-9 - . _ ~ + / =
+The start-up lines print the operator and viewer links (http://HOST:PORT/?token=...).
+Exit status: 0 after SIGINT/SIGTERM; 2 on bad arguments, an unusable token or an
+unusable data folder.
+)";
+
+/// One flag of `quadlab serve`: everything the parser and the usage text know of it.
+struct ServeFlag {
+  std::string name;   // "--port"
+  std::string meta;   // its value's metavariable; "" for a switch (no value)
+  std::string help;   // the usage line (range and default included)
+  const char* group;  // the usage text's heading
+  bool repeatable;    // every occurrence applies (else each one overwrites the last)
+  /// Sets the field from one value (a switch: ""); "" if applied, else what is wrong with it.
+  std::function<std::string(const std::string& value, ServeArgs& out)> apply;
+};
 
 std::optional<long long> ParseInt(const std::string& s, long long lo, long long hi) {
   char* end = nullptr;
@@ -71,6 +69,206 @@ std::optional<double> ParseReal(const std::string& s, double lo, double hi) {
   return v;
 }
 
+std::string Range(double lo, double hi) {
+  return "[" + FormatG(lo, 12) + ", " + FormatG(hi, 12) + "]";
+}
+
+ServeFlag Switch(std::string name, std::string help, const char* group,
+                 std::function<void(ServeArgs&)> set) {
+  return {std::move(name),
+          "",
+          std::move(help),
+          group,
+          false,
+          [set = std::move(set)](const std::string&, ServeArgs& out) {
+            set(out);
+            return std::string();
+          }};
+}
+
+/// A value that must not be empty.
+ServeFlag Text(std::string name, std::string meta, std::string help, const char* group,
+               std::function<void(ServeArgs&, const std::string&)> set, bool repeatable = false) {
+  return {std::move(name),
+          std::move(meta),
+          std::move(help),
+          group,
+          repeatable,
+          [set = std::move(set)](const std::string& v, ServeArgs& out) {
+            if (v.empty()) return std::string("must not be empty");
+            set(out, v);
+            return std::string();
+          }};
+}
+
+/// A decimal integer in [lo, hi].
+ServeFlag Integer(std::string name, std::string meta, std::string help, const char* group,
+                  long long lo, long long hi, const std::string& def,
+                  std::function<void(ServeArgs&, long long)> set) {
+  const std::string range = Range(static_cast<double>(lo), static_cast<double>(hi));
+  return {std::move(name),
+          std::move(meta),
+          help + " (an integer in " + range + "; default " + def + ")",
+          group,
+          false,
+          [=](const std::string& v, ServeArgs& out) {
+            const auto n = ParseInt(v, lo, hi);
+            if (!n) return "an integer in " + range;
+            set(out, *n);
+            return std::string();
+          }};
+}
+
+/// A number in [lo, hi].
+ServeFlag Real(std::string name, std::string meta, std::string help, const char* group, double lo,
+               double hi, double def, std::function<void(ServeArgs&, double)> set) {
+  const std::string range = Range(lo, hi);
+  return {std::move(name),
+          std::move(meta),
+          help + " (in " + range + "; default " + FormatG(def, 12) + ")",
+          group,
+          false,
+          [=](const std::string& v, ServeArgs& out) {
+            const auto d = ParseReal(v, lo, hi);
+            if (!d) return "a number in " + range;
+            set(out, *d);
+            return std::string();
+          }};
+}
+
+/// A token (issue 20): checked here, never echoed back (it is a secret).
+ServeFlag Token(std::string name, std::string help,
+                std::function<void(ServeArgs&, const std::string&)> set) {
+  return {std::move(name),
+          "TOKEN",
+          std::move(help),
+          kAccessGroup,
+          false,
+          [set = std::move(set)](const std::string& v, ServeArgs& out) {
+            if (std::string why = TokenProblem(v); !why.empty()) return why;
+            set(out, v);
+            return std::string();
+          }};
+}
+
+/// Every flag of `quadlab serve`, in the order of the usage text.
+const std::vector<ServeFlag>& ServeFlags() {
+  static const std::vector<ServeFlag> flags = [] {
+    const ServerOptions def;
+    const auto n = [](std::size_t v) { return std::to_string(v); };
+    const double vehicles = static_cast<double>(kAllControllers.size());
+    return std::vector<ServeFlag>{
+        Integer("--port", "N", "TCP port; 0: any free port", kServerGroup, 0, 65535,
+                std::to_string(def.port),
+                [](ServeArgs& a, long long v) { a.options.port = static_cast<int>(v); }),
+        Text("--bind", "ADDR", "address to bind (default " + def.bind + ", loopback only)",
+             kServerGroup, [](ServeArgs& a, const std::string& v) { a.options.bind = v; }),
+        {"--web-root", "DIR",
+         "folder served at / (default: the source tree's web/; \"\": a placeholder page)",
+         kServerGroup, false,
+         [](const std::string& v, ServeArgs& a) {
+           a.options.web_root = v;
+           return std::string();
+         }},
+        Text(
+            "--allow-host", "NAME", "accept this Host header too (repeatable; DNS-rebinding guard)",
+            kServerGroup,
+            [](ServeArgs& a, const std::string& v) { a.options.allowed_hosts.push_back(v); }, true),
+        Text("--data", "DIR",
+             "data folder: DIR/quadlab.db holds the gain sets (default $XDG_DATA_HOME/quadlab, "
+             "else ~/.local/share/quadlab)",
+             kServerGroup, [](ServeArgs& a, const std::string& v) { a.options.data_dir = v; }),
+        Switch("--log", "access log on stderr (never shows a token)", kServerGroup,
+               [](ServeArgs& a) { a.options.access_log = true; }),
+        Integer(
+            "--max-streams", "N", "open SSE streams before 503", kLimitsGroup, 1, 10000,
+            n(def.max_streams),
+            [](ServeArgs& a, long long v) { a.options.max_streams = static_cast<std::size_t>(v); }),
+        Integer("--threads", "N", "HTTP worker threads", kLimitsGroup, 2, 20000, "max-streams + 32",
+                [](ServeArgs& a, long long v) { a.options.threads = static_cast<std::size_t>(v); }),
+        Integer("--max-sessions", "N", "live sessions, default included", kLimitsGroup, 1, 1000,
+                n(def.max_sessions),
+                [](ServeArgs& a, long long v) {
+                  a.options.max_sessions = static_cast<std::size_t>(v);
+                }),
+        Integer("--max-disturbances", "N", "disturbances per session", kLimitsGroup, 1, 10000,
+                n(def.session.max_disturbances),
+                [](ServeArgs& a, long long v) {
+                  a.options.session.max_disturbances = static_cast<std::size_t>(v);
+                }),
+        Real("--max-batch-duration", "S",
+             "longest POST /api/simulate run in seconds; a run may cost S / 0.001 x " +
+                 FormatG(vehicles) + " vehicle-steps (a smaller dt: shorter)",
+             kLimitsGroup, 1, 86400, def.session.limits.max_batch_duration,
+             [vehicles](ServeArgs& a, double d) {
+               DecodeLimits& lim = a.options.session.limits;
+               lim.max_batch_duration = d;
+               lim.max_batch_samples =
+                   static_cast<std::size_t>(d / 0.01) + 1;  // at the default sample period
+               // The step budget of a single run: this duration with every controller at the
+               // default dt (a smaller dt buys a shorter run).
+               lim.max_run_steps = d / 0.001 * vehicles;
+             }),
+        Real("--history", "S", "seconds of samples kept per session", kLimitsGroup, 1, 3600,
+             def.session.history_seconds,
+             [](ServeArgs& a, double d) { a.options.session.history_seconds = d; }),
+        Integer(
+            "--max-body", "BYTES", "request body cap", kLimitsGroup, 1024, 64ll * 1024 * 1024,
+            n(def.max_body),
+            [](ServeArgs& a, long long v) { a.options.max_body = static_cast<std::size_t>(v); }),
+        Token("--token",
+              "the operator token (visible to other users in `ps`: prefer --token-file or "
+              "QUADLAB_TOKEN on a shared machine)",
+              [](ServeArgs& a, const std::string& v) { a.token = v; }),
+        Text("--token-file", "FILE", "read the operator token from FILE's first line", kAccessGroup,
+             [](ServeArgs& a, const std::string& v) { a.token_file = v; }),
+        Token("--viewer-token",
+              "the read-only viewer token (also visible in `ps`; else QUADLAB_VIEWER_TOKEN, else "
+              "kept in DATA/viewer-token)",
+              [](ServeArgs& a, const std::string& v) { a.viewer_token = v; }),
+        Switch("--new-token", "replace the kept tokens with new ones (old links stop working)",
+               kAccessGroup, [](ServeArgs& a) { a.new_token = true; }),
+        Switch("--cookie-secure", "mark the token cookie Secure (behind an https proxy)",
+               kAccessGroup, [](ServeArgs& a) { a.options.cookie_secure = true; }),
+    };
+  }();
+  return flags;
+}
+
+/// The CLI11 command: one option per ServeFlag; an option's raw values go to (*values)[i].
+void Declare(CLI::App& app, std::vector<std::vector<std::string>>* values) {
+  app.footer(kServeFooter);
+  app.allow_extras();  // unknown arguments: named by ParseServeArgs
+  const std::vector<ServeFlag>& flags = ServeFlags();
+  values->assign(flags.size(), {});
+  for (std::size_t i = 0; i < flags.size(); ++i) {
+    const ServeFlag& f = flags[i];
+    if (f.meta.empty()) {
+      app.add_flag(f.name, f.help)->group(f.group)->disable_flag_override();
+      continue;
+    }
+    std::vector<std::string>& dst = values->at(i);
+    app.add_option(
+           f.name,
+           [&dst](const CLI::results_t& r) {
+             dst = r;
+             return true;
+           },
+           f.help)
+        ->type_name(f.meta)
+        ->allow_extra_args(false)
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+        ->group(f.group);
+  }
+}
+
+CLI::App ServeApp() {
+  return CLI::App{
+      "Runs the dashboard server (the web page and the HTTP API of docs/api.md) until "
+      "SIGINT or SIGTERM.",
+      "quadlab serve"};
+}
+
 std::string DefaultWebRoot() {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -82,104 +280,58 @@ std::string DefaultWebRoot() {
 
 }  // namespace
 
+std::string ServeUsage() {
+  CLI::App app = ServeApp();
+  std::vector<std::vector<std::string>> values;
+  Declare(app, &values);
+  return CliUsage(app);
+}
+
 ServeArgs ParseServeArgs(const std::vector<std::string>& args) {
   ServeArgs out;
-  ServerOptions& opt = out.options;
-  bool web_root_given = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") {
-      out.help = true;
-      return out;
-    }
-    if (a == "--log") {
-      opt.access_log = true;
+  out.options.web_root = DefaultWebRoot();  // unless --web-root
+  CLI::App app = ServeApp();
+  std::vector<std::vector<std::string>> values;
+  Declare(app, &values);
+  std::vector<std::string> argv_rev(args.rbegin(), args.rend());  // CLI11 parses a reversed list
+  try {
+    app.parse(argv_rev);
+  } catch (const CLI::CallForHelp&) {
+    out.help = true;
+    return out;
+  } catch (const CLI::ParseError& e) {  // a missing value, a value given to a switch, ...
+    // An option that takes a value takes the next argument whatever it is: only the last
+    // argument can lack one.
+    const auto& flags = ServeFlags();
+    const auto last = std::find_if(flags.begin(), flags.end(), [&](const ServeFlag& f) {
+      return !f.meta.empty() && !args.empty() && args.back() == f.name;
+    });
+    out.error = last != flags.end() ? last->name + " needs a value" : std::string(e.what());
+    out.show_usage = true;
+    return out;
+  }
+  if (const std::vector<std::string> rest = app.remaining(); !rest.empty()) {
+    out.error = rest.front().rfind('-', 0) == 0 ? "unknown option '" + rest.front() + "'"
+                                                : "unexpected argument '" + rest.front() + "'";
+    out.show_usage = true;
+    return out;
+  }
+  const std::vector<ServeFlag>& flags = ServeFlags();
+  for (std::size_t i = 0; i < flags.size(); ++i) {
+    const ServeFlag& f = flags[i];
+    if (f.meta.empty()) {
+      if (app.count(f.name) > 0) f.apply("", out);
       continue;
     }
-    if (a == "--new-token") {
-      out.new_token = true;
-      continue;
-    }
-    if (a == "--cookie-secure") {
-      opt.cookie_secure = true;
-      continue;
-    }
-    if (i + 1 >= args.size()) {
-      out.error = a + " needs a value";
-      out.show_usage = true;
-      return out;
-    }
-    const std::string v = args[++i];
-    auto bad = [&] {
-      out.error = "bad value '" + v + "' for " + a;
-      return out;
-    };
-    if (a == "--port") {
-      auto n = ParseInt(v, 0, 65535);
-      if (!n) return bad();
-      opt.port = static_cast<int>(*n);
-    } else if (a == "--bind") {
-      if (v.empty()) return bad();
-      opt.bind = v;
-    } else if (a == "--token" || a == "--viewer-token") {
-      // The value is never echoed back (it is a secret).
-      if (const std::string why = TokenProblem(v); !why.empty()) {
-        out.error = a + ": " + why;
+    for (const std::string& v : values[i]) {
+      if (const std::string why = f.apply(v, out); !why.empty()) {
+        // A token's value is never echoed back (it is a secret).
+        out.error = f.meta == "TOKEN" ? f.name + ": " + why
+                                      : "bad value '" + v + "' for " + f.name + ": " + why;
         return out;
       }
-      (a == "--token" ? out.token : out.viewer_token) = v;
-    } else if (a == "--token-file") {
-      if (v.empty()) return bad();
-      out.token_file = v;
-    } else if (a == "--data") {
-      if (v.empty()) return bad();
-      opt.data_dir = v;
-    } else if (a == "--web-root") {
-      opt.web_root = v;
-      web_root_given = true;
-    } else if (a == "--allow-host") {
-      if (v.empty()) return bad();
-      opt.allowed_hosts.push_back(v);
-    } else if (a == "--max-streams") {
-      auto n = ParseInt(v, 1, 10000);
-      if (!n) return bad();
-      opt.max_streams = static_cast<std::size_t>(*n);
-    } else if (a == "--threads") {
-      auto n = ParseInt(v, 2, 20000);
-      if (!n) return bad();
-      opt.threads = static_cast<std::size_t>(*n);
-    } else if (a == "--max-sessions") {
-      auto n = ParseInt(v, 1, 1000);
-      if (!n) return bad();
-      opt.max_sessions = static_cast<std::size_t>(*n);
-    } else if (a == "--max-disturbances") {
-      auto n = ParseInt(v, 1, 10000);
-      if (!n) return bad();
-      opt.session.max_disturbances = static_cast<std::size_t>(*n);
-    } else if (a == "--max-batch-duration") {
-      auto d = ParseReal(v, 1, 86400);
-      if (!d) return bad();
-      opt.session.limits.max_batch_duration = *d;
-      opt.session.limits.max_batch_samples =
-          static_cast<std::size_t>(*d / 0.01) + 1;  // at the default sample period
-      // The step budget of a single run: this duration with every controller at the default
-      // dt (a smaller dt buys a shorter run).
-      opt.session.limits.max_run_steps = *d / 0.001 * static_cast<double>(kAllControllers.size());
-    } else if (a == "--history") {
-      auto d = ParseReal(v, 1, 3600);
-      if (!d) return bad();
-      opt.session.history_seconds = *d;
-    } else if (a == "--max-body") {
-      auto n = ParseInt(v, 1024, 64ll * 1024 * 1024);
-      if (!n) return bad();
-      opt.max_body = static_cast<std::size_t>(*n);
-    } else {
-      out.error = "unknown option '" + a + "'";
-      out.show_usage = true;
-      return out;
     }
   }
-  if (!web_root_given) opt.web_root = DefaultWebRoot();
   return out;
 }
 
@@ -256,12 +408,12 @@ int ServeMain(const std::vector<std::string>& args) {
   mallopt(M_MMAP_THRESHOLD, 1 << 20);
   const ServeArgs parsed = ParseServeArgs(args);
   if (parsed.help) {
-    ServeUsage(stdout);
+    std::fputs(ServeUsage().c_str(), stdout);
     return 0;
   }
   if (!parsed.error.empty()) {
     std::fprintf(stderr, "quadlab serve: %s\n", parsed.error.c_str());
-    if (parsed.show_usage) ServeUsage(stderr);
+    if (parsed.show_usage) std::fputs(ServeUsage().c_str(), stderr);
     return 2;
   }
   ServerOptions opt = parsed.options;

@@ -5,7 +5,8 @@
 #include "http_server.hpp"
 
 namespace quadlab {
-/// `quadlab serve`'s arguments, parsed without side effects (tests/server/cli_run_test.cpp).
+/// `quadlab serve`'s arguments, parsed without side effects (CLI11;
+/// tests/server/serve_args_test.cpp).
 struct ServeArgs {
   ServerOptions options;   // defaults where an option is absent; web root resolved
   bool help{false};        // --help / -h: print usage, exit 0
@@ -18,6 +19,9 @@ struct ServeArgs {
   bool new_token{false};     // --new-token: replace the tokens kept in the data folder
 };
 ServeArgs ParseServeArgs(const std::vector<std::string>& args);
+
+/// `quadlab serve --help`: generated from the flags ParseServeArgs accepts (one declaration each).
+std::string ServeUsage();
 
 /// Fills opt.token and opt.viewer_token (issue 20). Operator: --token > --token-file >
 /// QUADLAB_TOKEN (`env_token`, null if unset) > the token kept in data_dir/token (made, mode
