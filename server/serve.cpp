@@ -52,6 +52,7 @@ struct ServeFlag {
   bool repeatable;    // every occurrence applies (else each one overwrites the last)
   /// Sets the field from one value (a switch: ""); "" if applied, else what is wrong with it.
   std::function<std::string(const std::string& value, ServeArgs& out)> apply;
+  bool secret{false};  // a token: a bad value is never echoed back
 };
 
 std::optional<long long> ParseInt(const std::string& s, long long lo, long long hi) {
@@ -69,12 +70,12 @@ std::optional<double> ParseReal(const std::string& s, double lo, double hi) {
   return v;
 }
 
-std::string Range(double lo, double hi) {
+std::string FlagRange(double lo, double hi) {
   return "[" + FormatG(lo, 12) + ", " + FormatG(hi, 12) + "]";
 }
 
-ServeFlag Switch(std::string name, std::string help, const char* group,
-                 std::function<void(ServeArgs&)> set) {
+ServeFlag SwitchFlag(std::string name, std::string help, const char* group,
+                     std::function<void(ServeArgs&)> set) {
   return {std::move(name),
           "",
           std::move(help),
@@ -87,8 +88,9 @@ ServeFlag Switch(std::string name, std::string help, const char* group,
 }
 
 /// A value that must not be empty.
-ServeFlag Text(std::string name, std::string meta, std::string help, const char* group,
-               std::function<void(ServeArgs&, const std::string&)> set, bool repeatable = false) {
+ServeFlag TextFlag(std::string name, std::string meta, std::string help, const char* group,
+                   std::function<void(ServeArgs&, const std::string&)> set,
+                   bool repeatable = false) {
   return {std::move(name),
           std::move(meta),
           std::move(help),
@@ -102,10 +104,10 @@ ServeFlag Text(std::string name, std::string meta, std::string help, const char*
 }
 
 /// A decimal integer in [lo, hi].
-ServeFlag Integer(std::string name, std::string meta, std::string help, const char* group,
-                  long long lo, long long hi, const std::string& def,
-                  std::function<void(ServeArgs&, long long)> set) {
-  const std::string range = Range(static_cast<double>(lo), static_cast<double>(hi));
+ServeFlag IntegerFlag(std::string name, std::string meta, std::string help, const char* group,
+                      long long lo, long long hi, const std::string& def,
+                      std::function<void(ServeArgs&, long long)> set) {
+  const std::string range = FlagRange(static_cast<double>(lo), static_cast<double>(hi));
   return {std::move(name),
           std::move(meta),
           help + " (an integer in " + range + "; default " + def + ")",
@@ -120,9 +122,9 @@ ServeFlag Integer(std::string name, std::string meta, std::string help, const ch
 }
 
 /// A number in [lo, hi].
-ServeFlag Real(std::string name, std::string meta, std::string help, const char* group, double lo,
-               double hi, double def, std::function<void(ServeArgs&, double)> set) {
-  const std::string range = Range(lo, hi);
+ServeFlag RealFlag(std::string name, std::string meta, std::string help, const char* group,
+                   double lo, double hi, double def, std::function<void(ServeArgs&, double)> set) {
+  const std::string range = FlagRange(lo, hi);
   return {std::move(name),
           std::move(meta),
           help + " (in " + range + "; default " + FormatG(def, 12) + ")",
@@ -137,8 +139,8 @@ ServeFlag Real(std::string name, std::string meta, std::string help, const char*
 }
 
 /// A token (issue 20): checked here, never echoed back (it is a secret).
-ServeFlag Token(std::string name, std::string help,
-                std::function<void(ServeArgs&, const std::string&)> set) {
+ServeFlag TokenFlag(std::string name, std::string help,
+                    std::function<void(ServeArgs&, const std::string&)> set) {
   return {std::move(name),
           "TOKEN",
           std::move(help),
@@ -148,7 +150,8 @@ ServeFlag Token(std::string name, std::string help,
             if (std::string why = TokenProblem(v); !why.empty()) return why;
             set(out, v);
             return std::string();
-          }};
+          },
+          true};
 }
 
 /// Every flag of `quadlab serve`, in the order of the usage text.
@@ -158,11 +161,11 @@ const std::vector<ServeFlag>& ServeFlags() {
     const auto n = [](std::size_t v) { return std::to_string(v); };
     const double vehicles = static_cast<double>(kAllControllers.size());
     return std::vector<ServeFlag>{
-        Integer("--port", "N", "TCP port; 0: any free port", kServerGroup, 0, 65535,
-                std::to_string(def.port),
-                [](ServeArgs& a, long long v) { a.options.port = static_cast<int>(v); }),
-        Text("--bind", "ADDR", "address to bind (default " + def.bind + ", loopback only)",
-             kServerGroup, [](ServeArgs& a, const std::string& v) { a.options.bind = v; }),
+        IntegerFlag("--port", "N", "TCP port; 0: any free port", kServerGroup, 0, 65535,
+                    std::to_string(def.port),
+                    [](ServeArgs& a, long long v) { a.options.port = static_cast<int>(v); }),
+        TextFlag("--bind", "ADDR", "address to bind (default " + def.bind + ", loopback only)",
+                 kServerGroup, [](ServeArgs& a, const std::string& v) { a.options.bind = v; }),
         {"--web-root", "DIR",
          "folder served at / (default: the source tree's web/; \"\": a placeholder page)",
          kServerGroup, false,
@@ -170,73 +173,75 @@ const std::vector<ServeFlag>& ServeFlags() {
            a.options.web_root = v;
            return std::string();
          }},
-        Text(
+        TextFlag(
             "--allow-host", "NAME", "accept this Host header too (repeatable; DNS-rebinding guard)",
             kServerGroup,
             [](ServeArgs& a, const std::string& v) { a.options.allowed_hosts.push_back(v); }, true),
-        Text("--data", "DIR",
-             "data folder: DIR/quadlab.db holds the gain sets (default $XDG_DATA_HOME/quadlab, "
-             "else ~/.local/share/quadlab)",
-             kServerGroup, [](ServeArgs& a, const std::string& v) { a.options.data_dir = v; }),
-        Switch("--log", "access log on stderr (never shows a token)", kServerGroup,
-               [](ServeArgs& a) { a.options.access_log = true; }),
-        Integer(
+        TextFlag("--data", "DIR",
+                 "data folder: DIR/quadlab.db holds the gain sets (default $XDG_DATA_HOME/quadlab, "
+                 "else ~/.local/share/quadlab)",
+                 kServerGroup, [](ServeArgs& a, const std::string& v) { a.options.data_dir = v; }),
+        SwitchFlag("--log", "access log on stderr (never shows a token)", kServerGroup,
+                   [](ServeArgs& a) { a.options.access_log = true; }),
+        IntegerFlag(
             "--max-streams", "N", "open SSE streams before 503", kLimitsGroup, 1, 10000,
             n(def.max_streams),
             [](ServeArgs& a, long long v) { a.options.max_streams = static_cast<std::size_t>(v); }),
-        Integer("--threads", "N", "HTTP worker threads", kLimitsGroup, 2, 20000, "max-streams + 32",
-                [](ServeArgs& a, long long v) { a.options.threads = static_cast<std::size_t>(v); }),
-        Integer("--max-sessions", "N", "live sessions, default included", kLimitsGroup, 1, 1000,
-                n(def.max_sessions),
-                [](ServeArgs& a, long long v) {
-                  a.options.max_sessions = static_cast<std::size_t>(v);
-                }),
-        Integer("--max-disturbances", "N", "disturbances per session", kLimitsGroup, 1, 10000,
-                n(def.session.max_disturbances),
-                [](ServeArgs& a, long long v) {
-                  a.options.session.max_disturbances = static_cast<std::size_t>(v);
-                }),
-        Real("--max-batch-duration", "S",
-             "longest POST /api/simulate run in seconds; a run may cost S / 0.001 x " +
-                 FormatG(vehicles) + " vehicle-steps (a smaller dt: shorter)",
-             kLimitsGroup, 1, 86400, def.session.limits.max_batch_duration,
-             [vehicles](ServeArgs& a, double d) {
-               DecodeLimits& lim = a.options.session.limits;
-               lim.max_batch_duration = d;
-               lim.max_batch_samples =
-                   static_cast<std::size_t>(d / 0.01) + 1;  // at the default sample period
-               // The step budget of a single run: this duration with every controller at the
-               // default dt (a smaller dt buys a shorter run).
-               lim.max_run_steps = d / 0.001 * vehicles;
-             }),
-        Real("--history", "S", "seconds of samples kept per session", kLimitsGroup, 1, 3600,
-             def.session.history_seconds,
-             [](ServeArgs& a, double d) { a.options.session.history_seconds = d; }),
-        Integer(
+        IntegerFlag(
+            "--threads", "N", "HTTP worker threads", kLimitsGroup, 2, 20000, "max-streams + 32",
+            [](ServeArgs& a, long long v) { a.options.threads = static_cast<std::size_t>(v); }),
+        IntegerFlag("--max-sessions", "N", "live sessions, default included", kLimitsGroup, 1, 1000,
+                    n(def.max_sessions),
+                    [](ServeArgs& a, long long v) {
+                      a.options.max_sessions = static_cast<std::size_t>(v);
+                    }),
+        IntegerFlag("--max-disturbances", "N", "disturbances per session", kLimitsGroup, 1, 10000,
+                    n(def.session.max_disturbances),
+                    [](ServeArgs& a, long long v) {
+                      a.options.session.max_disturbances = static_cast<std::size_t>(v);
+                    }),
+        RealFlag("--max-batch-duration", "S",
+                 "longest POST /api/simulate run in seconds; a run may cost S / 0.001 x " +
+                     FormatG(vehicles) + " vehicle-steps (a smaller dt: shorter)",
+                 kLimitsGroup, 1, 86400, def.session.limits.max_batch_duration,
+                 [vehicles](ServeArgs& a, double d) {
+                   DecodeLimits& lim = a.options.session.limits;
+                   lim.max_batch_duration = d;
+                   lim.max_batch_samples =
+                       static_cast<std::size_t>(d / 0.01) + 1;  // at the default sample period
+                   // The step budget of a single run: this duration with every controller at the
+                   // default dt (a smaller dt buys a shorter run).
+                   lim.max_run_steps = d / 0.001 * vehicles;
+                 }),
+        RealFlag("--history", "S", "seconds of samples kept per session", kLimitsGroup, 1, 3600,
+                 def.session.history_seconds,
+                 [](ServeArgs& a, double d) { a.options.session.history_seconds = d; }),
+        IntegerFlag(
             "--max-body", "BYTES", "request body cap", kLimitsGroup, 1024, 64ll * 1024 * 1024,
             n(def.max_body),
             [](ServeArgs& a, long long v) { a.options.max_body = static_cast<std::size_t>(v); }),
-        Token("--token",
-              "the operator token (visible to other users in `ps`: prefer --token-file or "
-              "QUADLAB_TOKEN on a shared machine)",
-              [](ServeArgs& a, const std::string& v) { a.token = v; }),
-        Text("--token-file", "FILE", "read the operator token from FILE's first line", kAccessGroup,
-             [](ServeArgs& a, const std::string& v) { a.token_file = v; }),
-        Token("--viewer-token",
-              "the read-only viewer token (also visible in `ps`; else QUADLAB_VIEWER_TOKEN, else "
-              "kept in DATA/viewer-token)",
-              [](ServeArgs& a, const std::string& v) { a.viewer_token = v; }),
-        Switch("--new-token", "replace the kept tokens with new ones (old links stop working)",
-               kAccessGroup, [](ServeArgs& a) { a.new_token = true; }),
-        Switch("--cookie-secure", "mark the token cookie Secure (behind an https proxy)",
-               kAccessGroup, [](ServeArgs& a) { a.options.cookie_secure = true; }),
+        TokenFlag("--token",
+                  "the operator token (visible to other users in `ps`: prefer --token-file or "
+                  "QUADLAB_TOKEN on a shared machine)",
+                  [](ServeArgs& a, const std::string& v) { a.token = v; }),
+        TextFlag("--token-file", "FILE", "read the operator token from FILE's first line",
+                 kAccessGroup, [](ServeArgs& a, const std::string& v) { a.token_file = v; }),
+        TokenFlag(
+            "--viewer-token",
+            "the read-only viewer token (also visible in `ps`; else QUADLAB_VIEWER_TOKEN, else "
+            "kept in DATA/viewer-token)",
+            [](ServeArgs& a, const std::string& v) { a.viewer_token = v; }),
+        SwitchFlag("--new-token", "replace the kept tokens with new ones (old links stop working)",
+                   kAccessGroup, [](ServeArgs& a) { a.new_token = true; }),
+        SwitchFlag("--cookie-secure", "mark the token cookie Secure (behind an https proxy)",
+                   kAccessGroup, [](ServeArgs& a) { a.options.cookie_secure = true; }),
     };
   }();
   return flags;
 }
 
 /// The CLI11 command: one option per ServeFlag; an option's raw values go to (*values)[i].
-void Declare(CLI::App& app, std::vector<std::vector<std::string>>* values) {
+void DeclareServeFlags(CLI::App& app, std::vector<std::vector<std::string>>* values) {
   app.footer(kServeFooter);
   app.allow_extras();  // unknown arguments: named by ParseServeArgs
   const std::vector<ServeFlag>& flags = ServeFlags();
@@ -283,7 +288,7 @@ std::string DefaultWebRoot() {
 std::string ServeUsage() {
   CLI::App app = ServeApp();
   std::vector<std::vector<std::string>> values;
-  Declare(app, &values);
+  DeclareServeFlags(app, &values);
   return CliUsage(app);
 }
 
@@ -292,7 +297,7 @@ ServeArgs ParseServeArgs(const std::vector<std::string>& args) {
   out.options.web_root = DefaultWebRoot();  // unless --web-root
   CLI::App app = ServeApp();
   std::vector<std::vector<std::string>> values;
-  Declare(app, &values);
+  DeclareServeFlags(app, &values);
   std::vector<std::string> argv_rev(args.rbegin(), args.rend());  // CLI11 parses a reversed list
   try {
     app.parse(argv_rev);
@@ -325,9 +330,8 @@ ServeArgs ParseServeArgs(const std::vector<std::string>& args) {
     }
     for (const std::string& v : values[i]) {
       if (const std::string why = f.apply(v, out); !why.empty()) {
-        // A token's value is never echoed back (it is a secret).
-        out.error = f.meta == "TOKEN" ? f.name + ": " + why
-                                      : "bad value '" + v + "' for " + f.name + ": " + why;
+        out.error =
+            f.secret ? f.name + ": " + why : "bad value '" + v + "' for " + f.name + ": " + why;
         return out;
       }
     }
