@@ -114,7 +114,8 @@ target_compile_definitions(quadlab_server PUBLIC QUADLAB_VERSION="${PROJECT_VERS
                                                  QUADLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(quadlab_server PUBLIC quadlab_core nlohmann_json::nlohmann_json
                                             httplib::httplib Threads::Threads SQLite::SQLite3)
-# CLI11 (Debian's libcli11-dev, header-only): the flags of `quadlab run`, in cli_run.cpp only.
+# CLI11 (Debian's libcli11-dev, header-only): the flags of `quadlab run` and `quadlab serve`
+# (server/cli/).
 target_link_libraries(quadlab_server PRIVATE CLI11::CLI11)
 quadlab_sanitize(quadlab_server)
 
