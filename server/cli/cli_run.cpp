@@ -137,7 +137,6 @@ Json& At(Json& doc, std::string_view path) {
   Json* j = &doc;
   for (std::size_t start = 0;;) {
     const std::size_t dot = path.find('.', start);
-    (*j)[std::string(path.substr(start, dot - start))];
     j = &(*j)[std::string(path.substr(start, dot - start))];
     if (dot == std::string_view::npos) return *j;
     start = dot + 1;

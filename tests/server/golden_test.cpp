@@ -194,20 +194,22 @@ struct Exit {
 /// Runs the quadlab binary with `args`, its standard output and error captured in files.
 Exit RunQuadlab(const std::vector<std::string>& args, const TempDir& tmp) {
   const std::string out = tmp / "stdout", err = tmp / "stderr";
+  // Everything the child needs is made before fork(): between fork and exec it only calls
+  // async-signal-safe functions (no allocation: another thread may hold malloc's lock).
+  std::vector<std::string> all{QUADLAB_BINARY};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
   const pid_t pid = ::fork();
   if (pid == 0) {
     const int fo = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
     const int fe = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    ::dup2(fo, 1);
-    ::dup2(fe, 2);
-    std::vector<std::string> all{QUADLAB_BINARY};
-    all.insert(all.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (std::string& a : all) argv.push_back(a.data());
-    argv.push_back(nullptr);
+    if (fo < 0 || fe < 0 || ::dup2(fo, 1) < 0 || ::dup2(fe, 2) < 0) ::_exit(126);
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
+  EXPECT_GT(pid, 0) << "fork failed";
   Exit e;
   int st = 0;
   ::waitpid(pid, &st, 0);
