@@ -208,15 +208,7 @@ Result<SessionSpec> DecodeSessionSpec(std::string_view body, const DecodeLimits&
     if (auto e = ReadNumber(j, "", "time_scale", lim.min_time_scale, lim.max_time_scale, ts))
       return *e;
     if (ts) s.time_scale = *ts;
-    if (auto it = j.find("params"); it != j.end()) {
-      auto p = DecodeParamPatchJson(*it, lim);
-      if (!p) {
-        ApiError e = p.error();
-        if (e.field.empty()) e.field = "params";
-        return e;
-      }
-      s.params = p.value();
-    }
+    if (auto e = ReadParams(j, lim, s.params)) return *e;
     return s;
   });
 }

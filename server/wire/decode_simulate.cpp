@@ -202,15 +202,7 @@ Result<SimulateSpec> DecodeSimulateSpec(std::string_view body, const DecodeLimit
                          "duration");
       }
     }
-    if (auto it = j.find("params"); it != j.end()) {
-      auto p = DecodeParamPatchJson(*it, lim);
-      if (!p) {
-        ApiError e = p.error();
-        if (e.field.empty()) e.field = "params";
-        return e;
-      }
-      s.params = p.value();
-    }
+    if (auto e = ReadParams(j, lim, s.params)) return *e;
     if (auto it = j.find("disturbances"); it != j.end()) {
       if (!it->is_array()) return BadType("disturbances", "an array of disturbance specs");
       if (it->size() > lim.max_disturbances) {

@@ -9,6 +9,7 @@
 #include <set>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "codec.hpp"
@@ -64,7 +65,7 @@ inline ApiError OutOfRange(const std::string& field, double lo, double hi) {
 
 /// 400 unless every key of the object `j` is in `allowed`.
 inline std::optional<ApiError> CheckKeys(const Json& j, std::string_view path,
-                                  std::initializer_list<std::string_view> allowed) {
+                                         std::initializer_list<std::string_view> allowed) {
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool known = false;
     for (auto a : allowed) known = known || it.key() == a;
@@ -79,9 +80,9 @@ inline std::optional<ApiError> CheckKeys(const Json& j, std::string_view path,
 }
 
 /// Reads an optional number in [lo, hi]. Absent (or null when null_is_absent) leaves `out`.
-inline std::optional<ApiError> ReadNumber(const Json& j, std::string_view path, const char* key, double lo,
-                                   double hi, std::optional<double>& out,
-                                   bool null_is_absent = false) {
+inline std::optional<ApiError> ReadNumber(const Json& j, std::string_view path, const char* key,
+                                          double lo, double hi, std::optional<double>& out,
+                                          bool null_is_absent = false) {
   auto it = j.find(key);
   if (it == j.end()) return std::nullopt;
   const std::string f = FieldPath(path, key);
@@ -96,8 +97,8 @@ inline std::optional<ApiError> ReadNumber(const Json& j, std::string_view path, 
 
 /// Reads an optional non-negative integer <= hi (an integral float up to 2^53 is accepted).
 inline std::optional<ApiError> ReadUnsigned(const Json& j, std::string_view path, const char* key,
-                                     std::uint64_t lo, std::uint64_t hi,
-                                     std::optional<std::uint64_t>& out) {
+                                            std::uint64_t lo, std::uint64_t hi,
+                                            std::optional<std::uint64_t>& out) {
   auto it = j.find(key);
   if (it == j.end()) return std::nullopt;
   const std::string f = FieldPath(path, key);
@@ -122,7 +123,7 @@ inline std::optional<ApiError> ReadUnsigned(const Json& j, std::string_view path
 }
 
 inline std::optional<ApiError> ReadString(const Json& j, std::string_view path, const char* key,
-                                   std::optional<std::string>& out) {
+                                          std::optional<std::string>& out) {
   auto it = j.find(key);
   if (it == j.end()) return std::nullopt;
   const std::string f = FieldPath(path, key);
@@ -132,7 +133,7 @@ inline std::optional<ApiError> ReadString(const Json& j, std::string_view path, 
 }
 
 inline std::optional<ApiError> ReadBool(const Json& j, std::string_view path, const char* key,
-                                 std::optional<bool>& out) {
+                                        std::optional<bool>& out) {
   auto it = j.find(key);
   if (it == j.end()) return std::nullopt;
   const std::string f = FieldPath(path, key);
@@ -162,8 +163,9 @@ inline std::optional<ApiError> CheckScenario(const std::string& id, const std::s
   return std::nullopt;
 }
 
-inline Result<std::vector<ControllerKind>> DecodeControllers(const Json& j, const std::string& field,
-                                                      const DecodeLimits& lim) {
+inline Result<std::vector<ControllerKind>> DecodeControllers(const Json& j,
+                                                             const std::string& field,
+                                                             const DecodeLimits& lim) {
   if (!j.is_array()) return BadType(field, "an array of controller ids");
   if (j.empty()) return MakeError(422, "invalid", field + " must not be empty", field);
   if (j.size() > lim.max_controllers) {
@@ -191,6 +193,22 @@ inline Result<std::vector<ControllerKind>> DecodeControllers(const Json& j, cons
 }
 
 /// Runs `f` and turns any escaping exception into a 400 (decoders must never throw).
+/// The optional "params" member of a body into `out` (a ParamPatch; its error names "params"
+/// when it names no key).
+inline std::optional<ApiError> ReadParams(const Json& j, const DecodeLimits& lim,
+                                          ParamPatchRequest& out) {
+  auto it = j.find("params");
+  if (it == j.end()) return std::nullopt;
+  auto p = DecodeParamPatchJson(*it, lim);
+  if (!p) {
+    ApiError e = p.error();
+    if (e.field.empty()) e.field = "params";
+    return e;
+  }
+  out = std::move(p.value());
+  return std::nullopt;
+}
+
 template <class T, class F>
 Result<T> Guard(F&& f) {
   try {
@@ -201,6 +219,5 @@ Result<T> Guard(F&& f) {
     return MakeError(400, "bad_request", "the request could not be decoded");
   }
 }
-
 
 }  // namespace quadlab::decode
