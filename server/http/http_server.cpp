@@ -211,12 +211,16 @@ struct HttpServer::Impl {
 // half-closed client (one that sent its whole request and waits for the answer) sends too:
 // only a write shows the difference (the second write to a closed peer fails). So the handler
 // runs on a thread of its own with a cancel flag; a run that takes longer than
-// batch_commit_ms is answered 200 with a chunked JSON body that gets a space every
-// batch_pad_ms, and a failed write cancels the run: the core stops within kCancelPollSteps
-// steps and the batch slot is free at once. The status is then fixed: an error after that
-// point (only a cancellation at shutdown can happen; the request was validated before)
-// ends the transfer without its last chunk. CSV has no white space to spare: a CSV run is
-// waited for (its step budget bounds it) and cancelled only at shutdown.
+// batch_commit_ms is answered 200 with a chunked body, and a byte is written while it computes;
+// a failed write cancels the run: the core stops within kCancelPollSteps steps and the batch
+// slot is free at once. JSON gets a space every batch_pad_ms (white space before the value).
+// CSV has no white space to spare, but its first line depends on no run (SeriesCsvHeader):
+// it goes out one byte at a time, every batch_pad_ms or every 1/40 of the time spent so far,
+// whichever is longer, so that its 400 bytes outlast any run the step budget allows (hours)
+// and a client that left is seen within 2.5 % of the run's time. The answer's bytes are the
+// same as an unpadded one's (JSON: after its leading spaces). The status is then fixed: an
+// error after that point (only a cancellation at shutdown can happen; the request was
+// validated before) ends the transfer without its last chunk.
 void HttpServer::Impl::RunBatchRoute(const std::function<ApiResponse(const ApiRequest&)>& handler,
                                      ApiRequest q, httplib::Response& res) {
   auto job = std::make_shared<BatchJob>();
@@ -232,9 +236,10 @@ void HttpServer::Impl::RunBatchRoute(const std::function<ApiResponse(const ApiRe
   const auto fmt = q.query.find("format");
   const bool csv = fmt != q.query.end() && fmt->second == "csv";
   q.cancel = &job->cancel;
+  const auto t0 = std::chrono::steady_clock::now();
   job->result = std::async(std::launch::async, [handler, q = std::move(q)] { return handler(q); });
-  if (csv || job->result.wait_for(std::chrono::milliseconds(opt.batch_commit_ms)) ==
-                 std::future_status::ready) {
+  if (job->result.wait_for(std::chrono::milliseconds(opt.batch_commit_ms)) ==
+      std::future_status::ready) {
     const ApiResponse a = job->result.get();
     forget();
     Apply(a, res);
@@ -243,21 +248,44 @@ void HttpServer::Impl::RunBatchRoute(const std::function<ApiResponse(const ApiRe
   res.status = 200;
   res.set_header("Cache-Control", "no-store");
   const auto pad = std::chrono::milliseconds(std::max(10, opt.batch_pad_ms));
+  // What has been sent while the run computes: JSON's spaces (not part of the answer), or the
+  // first `sent` bytes of the CSV answer.
+  auto sent = std::make_shared<std::size_t>(0);
   res.set_chunked_content_provider(
-      "application/json",
-      [job, pad](std::size_t, httplib::DataSink& sink) {
+      csv ? "text/csv; charset=utf-8" : "application/json",
+      [job, pad, csv, t0, sent](std::size_t, httplib::DataSink& sink) {
+        const std::string& header = SeriesCsvHeader();
         for (;;) {
-          if (job->result.wait_for(pad) == std::future_status::ready) {
+          auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(pad);
+          if (csv) {
+            const auto spent = std::chrono::steady_clock::now() - t0;
+            wait =
+                std::max(wait, std::chrono::duration_cast<std::chrono::milliseconds>(spent / 40));
+          }
+          if (job->result.wait_for(wait) == std::future_status::ready) {
             const ApiResponse a = job->result.get();
             if (a.status != 200) return false;  // too late for its status: cut short
+            std::size_t off = 0;
+            if (csv) {
+              // (Every 200 CSV answer starts with its header; cut short if one did not.)
+              if (a.body.compare(0, *sent, header, 0, *sent) != 0) return false;
+              off = *sent;
+            }
             constexpr std::size_t kPiece = 1 << 20;
-            for (std::size_t off = 0; off < a.body.size(); off += kPiece)
+            for (; off < a.body.size(); off += kPiece)
               if (!sink.write(a.body.data() + off, std::min(kPiece, a.body.size() - off)))
                 return false;
             sink.done();
             return true;
           }
-          if (!sink.write(" ", 1)) {  // the client is gone (a reset or a failed write)
+          // The probe: a space, or the CSV header's next byte (the last one is kept for the
+          // answer, so that a header alone never looks like a whole empty answer).
+          bool ok = true;
+          if (!csv)
+            ok = sink.write(" ", 1);
+          else if (*sent + 1 < header.size())
+            ok = sink.write(header.data() + (*sent)++, 1);
+          if (!ok) {  // the client is gone (a reset or a failed write)
             job->cancel = true;
             return false;
           }

@@ -32,7 +32,8 @@ struct ServerOptions {
   int retry_ms{2000};                     // SSE retry: advice to the browser
   /// Batch runs (POST /api/simulate, issue 12): one still running after batch_commit_ms is
   /// answered 200 with a chunked JSON body that starts with a space every batch_pad_ms until
-  /// the result is there (JSON allows white space before the value). A client that went away
+  /// the result is there (JSON allows white space before the value; a CSV answer sends its
+  /// first line a byte at a time instead, see RunBatchRoute). A client that went away
   /// makes such a write fail, and its run is cancelled; a half-closed client is still answered.
   int batch_commit_ms{1000};
   int batch_pad_ms{250};

@@ -153,18 +153,27 @@ std::string EncodeSeriesJson(const std::vector<SeriesResult>& runs, const BatchM
   return out;
 }
 
+const std::string& SeriesCsvHeader() {
+  static const std::string header = [] {
+    const auto& cols = SampleColumns();
+    std::string h;
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      if (c) h += ',';
+      h += cols[c];
+      if (c == 0) h += ",controller";
+    }
+    return h + ",status,reason\n";
+  }();
+  return header;
+}
+
 std::string EncodeSeriesCsv(const std::vector<SeriesResult>& runs) {
   const auto& cols = SampleColumns();
   std::string out;
   std::size_t rows = 0;
   for (const auto& r : runs) rows += r.samples.size();
   out.reserve(256 + rows * cols.size() * 12);
-  for (std::size_t c = 0; c < cols.size(); ++c) {
-    if (c) out += ',';
-    out += cols[c];
-    if (c == 0) out += ",controller";
-  }
-  out += ",status,reason\n";
+  out += SeriesCsvHeader();
   for (const auto& r : runs) {
     const std::string_view id = ControllerId(r.kind);
     for (const auto& s : r.samples) {
@@ -422,6 +431,5 @@ Json ControllersToJson() {
 
 // ---------------------------------------------------------------------------------------------
 // Decoders
-
 
 }  // namespace quadlab

@@ -96,6 +96,9 @@ std::string EncodeSeriesJson(const std::vector<SeriesResult>& runs, const BatchM
 /// failed gets one closing row after its last sample: t = the failure time, the controller,
 /// empty cells, then its status (diverged | runaway) and the reason.
 std::string EncodeSeriesCsv(const std::vector<SeriesResult>& runs);
+/// The first line of every EncodeSeriesCsv answer, its newline included: it depends on no run,
+/// so the HTTP layer can send it while the run computes (issue 12, item 4).
+const std::string& SeriesCsvHeader();
 /// {"status": "ok"|"diverged"|"runaway", "failure": {"t","reason"} | null} members of a vehicle.
 void AddFailureJson(Json& vehicle, const VehicleFailure& f);
 

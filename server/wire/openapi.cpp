@@ -791,8 +791,9 @@ Json BuildOpenApi(const std::vector<Route>& routes, const std::string& version) 
           "is answered 200 with a chunked JSON body that starts with spaces (one every 250 ms "
           "while it runs; JSON allows white space before the value): a client that went away "
           "makes such a write fail and its run is cancelled, its slot free at once. A "
-          "half-closed client (it sent its whole request) is answered. CSV answers are not "
-          "padded (waited for; cancelled only at shutdown). Shutdown cancels every run.";
+          "half-closed client (it sent its whole request) is answered. A CSV answer sends its "
+          "first line (the column names) a byte at a time instead: the same bytes as an "
+          "unpadded answer. Shutdown cancels every run.";
     if (!r.request_schema.empty()) {
       op["requestBody"] = {
           {"required", r.request_schema != "SessionSpec" && r.request_schema != "SimulateSpec"},

@@ -111,6 +111,52 @@ TEST_F(BatchCancel, AHalfClosedClientGetsItsWholePaddedAnswer) {
   EXPECT_EQ(j["members"].size(), 240u);
 }
 
+// The same for a CSV answer (`?format=csv`), which has no white space to spare: its first
+// line (the column names, known before the run) goes out a byte at a time while it computes.
+TEST_F(BatchCancel, ADisconnectedCsvRunFreesItsSlotAtOnce) {
+  const int fd = Connect(Port());
+  ASSERT_GE(fd, 0);
+  ASSERT_TRUE(SendAll(fd, Post(Port(), "/api/simulate?format=csv", kLongRun)));
+  // (Closed early: the run takes about 2.5 s on an idle machine, the budget's limit.)
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  const RawResponse busy = Exchange(Port(), Post(Port(), "/api/simulate", kTiny));
+  ASSERT_EQ(busy.status, 503) << "the run should still hold the slot: " << busy.body;
+  ::close(fd);
+  const double s = SecondsUntilASlotIsFree(Port(), 30);
+  std::printf("[ cancel  ] CSV: slot free %.2f s after the client closed\n", s);
+  EXPECT_LT(s, 2.0) << "the abandoned CSV run kept its slot";
+}
+
+// A half-closed client of a CSV run gets the whole answer, byte for byte what an unpadded
+// answer is (the same request through a server that never pads).
+TEST_F(BatchCancel, AHalfClosedClientGetsTheWholeCsvAnswer) {
+  const std::string body =  // 1.2e6 steps, twice: >> the 200 ms before the answer is committed
+      R"({"duration":30,"dt":0.0001,"sample_period":0.05,"controllers":["pid-adrc","smc","ladrc","pid"]})";
+  const int fd = Connect(Port());
+  ASSERT_GE(fd, 0);
+  ASSERT_TRUE(SendAll(fd, Post(Port(), "/api/simulate?format=csv", body)));
+  ::shutdown(fd, SHUT_WR);
+  const std::string raw = testnet::ReadUntil(fd, 120000, [](const std::string& b) {
+    return b.size() >= 5 && b.compare(b.size() - 5, 5, "0\r\n\r\n") == 0;
+  });
+  ::close(fd);
+  RawResponse r = testnet::ParseResponse(raw);
+  ASSERT_EQ(r.status, 200) << raw.substr(0, 300);
+  EXPECT_EQ(r.headers["transfer-encoding"], "chunked") << "the run was short: nothing trickled";
+  EXPECT_EQ(r.headers["content-type"].rfind("text/csv", 0), 0u) << r.headers["content-type"];
+
+  ServerOptions opt;
+  opt.batch_commit_ms = 600000;  // never pads
+  auto plain = testing_support::StartServer(opt);
+  RawResponse want =
+      Exchange(plain->port(), Post(plain->port(), "/api/simulate?format=csv", body), 120000);
+  ASSERT_EQ(want.status, 200);
+  EXPECT_TRUE(want.headers["transfer-encoding"].empty());
+  ASSERT_GT(want.body.size(), 10000u);
+  EXPECT_TRUE(r.body == want.body) << "sizes " << r.body.size() << " vs " << want.body.size()
+                                   << "; starts: " << r.body.substr(0, 120);
+}
+
 // --- SIGTERM, against the binary ---------------------------------------------------------------
 
 // The issue: SIGTERM waited for a running batch (11 s; over 60 s for a dt = 1e-4 sweep). Both
