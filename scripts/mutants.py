@@ -25,6 +25,10 @@ not be a kill.
                                      scratch build's first full compile. The original text is
                                      journalled in DIR/mutants-journal and restored on exit,
                                      on a signal, and by the next run if one was killed.
+  --budget S --rotate KEY            what CI runs (scripts/test.sh): the CI subset from an
+                                     index picked by KEY (the commit), none started that
+                                     would end after S seconds; the ones not reached are
+                                     listed, and the next commits start elsewhere.
 """
 import json
 import signal
@@ -360,6 +364,18 @@ def main():
     ap.add_argument("--build-dir", default=os.path.join(ROOT, "build-mutants"))
     ap.add_argument("--timeout", type=int, default=600, help="per test run, seconds")
     ap.add_argument("--in-place", metavar="DIR", help="mutate the tree itself, build in DIR")
+    ap.add_argument("--binary", metavar="NAME",
+                    help="only the mutations guarded by this test binary (core_tests, "
+                         "server_tests)")
+    ap.add_argument("--budget", type=float, metavar="S",
+                    help="start no mutation that would end after S seconds (the first always "
+                         "runs; the rest: not run, listed)")
+    ap.add_argument("--rotate", metavar="KEY",
+                    help="start the selection at an index picked by KEY (e.g. the commit id), "
+                         "so that runs with a budget cover the whole selection in turn")
+    ap.add_argument("--leave-build-stale", action="store_true",
+                    help="do not rebuild DIR at the end (it then holds the last mutant's "
+                         "objects: for a throwaway build such as CI's)")
     a = ap.parse_args()
 
     sel = MUTATIONS
@@ -372,6 +388,15 @@ def main():
             log("mutants: unknown mutation(s): " + ", ".join(unknown))
             return 2
         sel = [m for m in MUTATIONS if m["id"] in want]
+    if a.binary:
+        sel = [m for m in sel if m["binary"] == a.binary]
+        if not sel:
+            log("mutants: no selected mutation is guarded by %s" % a.binary)
+            return 2
+    if a.rotate and sel:
+        import hashlib
+        k = int(hashlib.sha256(a.rotate.encode()).hexdigest(), 16) % len(sel)
+        sel = sel[k:] + sel[:k]
     if a.list:
         for m in sel:
             log("%-34s %-24s %-12s %s%s" % (m["id"], m["file"], m["binary"], m["what"],
@@ -421,20 +446,27 @@ def main():
         if not ok:
             log("mutants: the unmutated tree does not build:\n" + out)
             return 1
-    seen = set()
-    for m in sel:
-        key = (m["binary"], gtest_filter(m))
-        if key in seen:
-            continue
-        seen.add(key)
-        st, failed = run_tests(bdir, m, a.timeout)
-        if st != "pass":
-            log("mutants: unmutated tests fail for %s (%s): %s" % (m["id"], m["tests"], failed))
-            return 1
-    log("mutants: baseline built and green (%.0f s)" % (time.time() - t_start))
+    log("mutants: baseline built (%.0f s)" % (time.time() - t_start))
 
-    results = []
+    # The unmutated tests of a mutation run just before it (with a budget, only those of the
+    # mutations that run): a mutation is measured only against tests that pass without it.
+    seen = set()
+    results, not_run = [], []
     for m in sel:
+        # (The first always runs; a later one only if it would end within the budget, taking
+        # the longest one so far as its cost.)
+        if (a.budget is not None and results and
+                time.time() - t_start + max(r[3] for r in results) > a.budget):
+            not_run.append(m)
+            continue
+        key = (m["binary"], gtest_filter(m))
+        if key not in seen:
+            seen.add(key)
+            st, failed = run_tests(bdir, m, a.timeout)
+            if st != "pass":
+                log("mutants: unmutated tests fail for %s (%s): %s" % (m["id"], m["tests"],
+                                                                       failed))
+                return 1
         t0 = time.time()
         if journal:  # the original text first, so that a killed run can be undone
             with open(os.path.join(tree, m["file"])) as fh:
@@ -460,9 +492,12 @@ def main():
         dt = time.time() - t0
         results.append((m, status, detail, dt))
         log("  %-34s %-8s %5.0f s  %s" % (m["id"], status, dt, detail))
-    # Leave the scratch build matching the tree.
-    for b in binaries:
-        build(bdir, b)
+    # Leave the build matching the tree.
+    if a.leave_build_stale:
+        log("mutants: %s left with the last mutant's objects (--leave-build-stale)" % bdir)
+    else:
+        for b in binaries:
+            build(bdir, b)
 
     killed = sum(1 for r in results if r[1] == "killed")
     log("")
@@ -471,6 +506,9 @@ def main():
         ids = [r[0]["id"] for r in results if r[1] == status]
         if ids:
             log("  %s: %s" % (status, ", ".join(ids)))
+    if not_run:
+        log("  not run (budget of %.0f s spent): %s" % (a.budget,
+                                                        ", ".join(m["id"] for m in not_run)))
     return 0 if killed == len(results) else 1
 
 

@@ -5,7 +5,8 @@
 #      are built
 #   2. the mutation check: every mutation of scripts/mutants.py still applies (--check)
 #   3. the core and server tests under AddressSanitizer + UndefinedBehaviorSanitizer
-#      (build-asan/), the server tests under ThreadSanitizer (build-tsan/)
+#      (build-asan/), then a slice of the mutation check's CI subset in that build (a 100 s
+#      budget), the server tests under ThreadSanitizer (build-tsan/)
 #   4. a bounded 30 s libFuzzer run over the request decoders (build-fuzz/, clang)
 # QUADLAB_TEST_FAST=1 instead builds everything in Release and runs every test there (unit,
 # server, browser): the quick loop while working, no sanitizers.
@@ -26,10 +27,9 @@ else
   cmake -S . -B build -DQUADLAB_UNIT_TESTS=OFF >/dev/null
   cmake --build build -j2
   ctest --test-dir build -L '^browser$' --output-on-failure --timeout 600 || status=1
-  # Every mutation of scripts/mutants.py must still apply (seconds, no build). The CI subset
-  # (scripts/mutants.sh --ci) is not run here: 508 s measured on the 2-core machine would take
-  # this script further past its 20-minute budget (docs/testing.md); run it, or scripts/mutants.sh,
-  # before landing a change to guarded code.
+  # Every mutation of scripts/mutants.py must still apply (seconds, no build). A slice of the
+  # CI subset is run after the ASan tests, within a time budget (below); run the whole subset
+  # (scripts/mutants.sh --ci), or the whole list, before landing a change to guarded code.
   echo "== mutation check: every mutation still applies"
   scripts/mutants.sh --check || status=1
 
@@ -54,6 +54,15 @@ else
   cmake --build build-asan -j2 --target core_tests server_tests
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
     sanitized_ctest build-asan '^(core|server)$' 600 || status=1
+
+  # A slice of the CI subset, in place in the ASan build (its objects are there already): the
+  # core mutations only (one rebuilds a unity batch of src/ and relinks core_tests, about
+  # 100-120 s; a server one took 200 s), starting at an index picked by the commit, none
+  # started after 100 s: one or two per run, the next commits start elsewhere.
+  echo "== mutation check: a slice of the CI subset (100 s budget)"
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+    scripts/mutants.sh --in-place build-asan --ci --binary core_tests --budget 100 \
+      --rotate "$(git rev-parse HEAD 2>/dev/null || date +%F)" --leave-build-stale || status=1
 
   echo "== ThreadSanitizer: server tests"
   cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$SAN_OPT" \
