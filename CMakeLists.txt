@@ -60,12 +60,15 @@ if(QUADLAB_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
-# server/wire/openapi.cpp is one large nlohmann::json literal and no logic, built when the document
-# is asked for: GCC 12 spent 94 s on it at -O3, over 15 min instrumented at -O2 and 70 s
-# instrumented at -O0 (2 cores, measured). -O0 and no sanitizer keep it seconds; it stays out
-# of the unity batches, whose other sources keep the build's optimisation and checks.
-set_source_files_properties(server/wire/openapi.cpp PROPERTIES COMPILE_OPTIONS "-O0;-fno-sanitize=all"
-                                                          SKIP_UNITY_BUILD_INCLUSION ON)
+# server/wire/openapi*.cpp (openapi.cpp and its schemas, openapi_schemas*.cpp by topic) are one
+# large nlohmann::json literal and no logic, built when the document is asked for: GCC 12 spent
+# 94 s on it at -O3, over 15 min instrumented at -O2 and 70 s instrumented at -O0 (2 cores,
+# measured, when it was one file). -O0 and no sanitizer keep them seconds; they stay out of the
+# unity batches, whose other sources keep the build's optimisation and checks. A new file of the
+# document must match the glob (and so stays out of the fuzzer too, tests/CMakeLists.txt).
+file(GLOB QUADLAB_OPENAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/wire/openapi*.cpp)
+set_source_files_properties(${QUADLAB_OPENAPI_SOURCES} PROPERTIES COMPILE_OPTIONS "-O0;-fno-sanitize=all"
+                                                               SKIP_UNITY_BUILD_INCLUSION ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
