@@ -16,7 +16,7 @@
 //    then keeps pipelined requests, or gives the connection back to the reader;
 //  - every open socket is known, so Shutdown() can end them all at once.
 //
-// Only http_server.cpp includes this header (it includes httplib.h; no Eigen here).
+// Only http_server_impl.hpp includes this header (it includes httplib.h; no Eigen here).
 #pragma once
 
 #include <httplib.h>
