@@ -1,5 +1,7 @@
-// The connection layer in front of httplib (see http_front.hpp). No Eigen in this translation
-// unit (NOTES-deps: httplib.h includes <resolv.h>).
+// The connection layer in front of httplib (see http_front.hpp), its worker side: httplib's
+// stream over a buffered request, keep-alive and pipelining, hand-overs to the reader thread
+// (http_front_reader.cpp) and error answers. No Eigen in this translation unit (NOTES-deps:
+// httplib.h includes <resolv.h>).
 #include "http_front.hpp"
 
 #include <arpa/inet.h>
@@ -18,11 +20,15 @@
 #include <cstring>
 #include <unordered_map>
 
+#include "http_front_conn.hpp"
+
 namespace quadlab {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = FrontClock;
+using front::Parse;
+using front::Verdict;
 
 // Set by the post-routing handler when the answer says "Connection: close" (a handler's
 // refusal: 403, 411, 413, 415...); read by the worker loop of the same thread.
@@ -45,22 +51,6 @@ const char* StatusText(int status) {
   }
 }
 
-bool IsDigits(const std::string& s) {
-  return !s.empty() && s.size() <= 19 &&
-         std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
-}
-
-std::string LowerAscii(std::string s) {
-  for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
-std::string Trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t");
-  if (b == std::string::npos) return {};
-  return s.substr(b, s.find_last_not_of(" \t") - b + 1);
-}
-
 bool AddressOf(int fd, bool peer, std::string& ip, int& port) {
   sockaddr_storage a{};
   socklen_t len = sizeof a;
@@ -75,160 +65,6 @@ bool AddressOf(int fd, bool peer, std::string& ip, int& port) {
   ip = host;
   port = std::atoi(serv);
   return true;
-}
-
-}  // namespace
-
-struct FrontServer::Conn {
-  enum class State { kIdle, kRequest, kLinger };
-  int fd{-1};
-  std::string buf;             // received, from the start of the current request
-  std::size_t pos{0};          // worker: bytes of buf consumed by httplib
-  std::size_t request_end{0};  // end of the current complete request in buf
-  bool close_after{false};     // its body was not buffered (refused by size or framing)
-  bool eof{false};             // the client shut its sending side down
-  State state{State::kIdle};
-  Clock::time_point deadline;
-  std::size_t served{0};  // answers on this connection
-  // Incremental parse of the request head (Parse()); reset per request.
-  std::size_t scan{0};    // the next line starts here
-  std::size_t search{0};  // the search for '\n' resumes here
-  std::size_t head_len{0};
-  std::size_t lines{0};
-  bool request_line_seen{false};
-  bool has_cl{false};
-  bool te{false};
-  std::string cl;
-  std::size_t expect_at{std::string::npos};
-  std::size_t expect_len{0};
-
-  void ResetParse() {
-    pos = request_end = scan = search = head_len = lines = 0;
-    request_line_seen = has_cl = te = close_after = false;
-    cl.clear();
-    expect_at = std::string::npos;
-    expect_len = 0;
-  }
-};
-
-namespace {
-
-struct Verdict {
-  enum Kind { kIncomplete, kComplete, kError } kind{kIncomplete};
-  int status{0};
-  std::string code, message;
-  bool send_continue{false};
-};
-
-Verdict Fail(int status, std::string code, std::string message) {
-  Verdict v;
-  v.kind = Verdict::kError;
-  v.status = status;
-  v.code = std::move(code);
-  v.message = std::move(message);
-  return v;
-}
-
-/// Checks the buffered request head and finds the end of the request. Incremental: each call
-/// continues where the last stopped, so a head trickled byte by byte costs linear time.
-Verdict Parse(FrontServer::Conn& c, const FrontLimits& lim) {
-  using Conn = FrontServer::Conn;
-  (void)sizeof(Conn);
-  if (c.head_len == 0) {
-    if (!c.request_line_seen && c.scan == 0) {
-      // Empty lines before the request line are ignored (RFC 9112, 2.2).
-      const auto start = c.buf.find_first_not_of("\r\n");
-      c.buf.erase(0, start == std::string::npos ? c.buf.size() : start);
-      c.search = 0;
-      if (c.buf.empty()) return {};
-    }
-    for (;;) {
-      const auto nl = c.buf.find('\n', std::max(c.search, c.scan));
-      if (nl == std::string::npos) {
-        c.search = c.buf.size();
-        if (c.buf.size() > lim.max_head_bytes)
-          return c.request_line_seen ? Fail(431, "header_too_large",
-                                            "the request head exceeds " +
-                                                std::to_string(lim.max_head_bytes) + " bytes")
-                                     : Fail(414, "uri_too_long", "the request line is too long");
-        return {};
-      }
-      std::size_t end = nl;  // line is [scan, end), then "\r\n"
-      if (end == c.scan || c.buf[end - 1] != '\r') {
-        c.buf.insert(end, 1, '\r');  // a bare LF ends a line too (RFC 9112, 2.2): normalised
-      } else {
-        --end;
-      }
-      const std::size_t next = end + 2;
-      if (next > lim.max_head_bytes)
-        return c.request_line_seen ? Fail(431, "header_too_large",
-                                          "the request head exceeds " +
-                                              std::to_string(lim.max_head_bytes) + " bytes")
-                                   : Fail(414, "uri_too_long", "the request line is too long");
-      const std::string line = c.buf.substr(c.scan, end - c.scan);
-      const std::size_t line_at = c.scan;
-      c.scan = c.search = next;
-      if (line.empty()) {
-        c.head_len = next;
-        break;
-      }
-      if (!c.request_line_seen) {
-        c.request_line_seen = true;
-        continue;
-      }
-      if (++c.lines > lim.max_header_lines)
-        return Fail(431, "header_too_large",
-                    "more than " + std::to_string(lim.max_header_lines) + " header lines");
-      if (line[0] == ' ' || line[0] == '\t')
-        return Fail(400, "bad_request", "header line folding (obs-fold) is not accepted");
-      const auto colon = line.find(':');
-      if (colon == std::string::npos || colon == 0)
-        return Fail(400, "bad_request", "a header line without a name");
-      const std::string name = line.substr(0, colon);
-      if (name.find_first_of(" \t") != std::string::npos)
-        return Fail(400, "bad_request", "white space in a header name");
-      const std::string key = LowerAscii(name);
-      if (key == "content-length") {
-        if (c.has_cl) return Fail(400, "bad_request", "Content-Length is given more than once");
-        c.has_cl = true;
-        c.cl = Trim(line.substr(colon + 1));
-      } else if (key == "transfer-encoding") {
-        c.te = true;
-      } else if (key == "expect") {
-        c.expect_at = line_at;
-        c.expect_len = next - line_at;
-      }
-    }
-  }
-  // The head is complete: where does the request end?
-  Verdict v;
-  v.kind = Verdict::kComplete;
-  std::size_t need = c.head_len;
-  if (c.te) {
-    // Chunked bodies are refused (411 by the handler) and never read: close after the answer.
-    c.close_after = true;
-  } else if (c.has_cl) {
-    if (!IsDigits(c.cl) || std::strtoull(c.cl.c_str(), nullptr, 10) > lim.max_body)
-      c.close_after = true;  // 400 / 413 from the handler, the body is not read
-    else
-      need += static_cast<std::size_t>(std::strtoull(c.cl.c_str(), nullptr, 10));
-  }
-  if (c.expect_at != std::string::npos) {
-    // Expect is answered here: the whole body is buffered before httplib sees the request.
-    c.buf.erase(c.expect_at, c.expect_len);
-    c.head_len -= c.expect_len;
-    need -= c.expect_len;
-    c.scan -= c.expect_len;
-    c.search = c.scan;
-    v.send_continue = c.buf.size() < need && !c.close_after;
-    c.expect_at = std::string::npos;
-  }
-  if (c.buf.size() < need) {
-    v.kind = Verdict::kIncomplete;
-    return v;
-  }
-  c.request_end = need;
-  return v;
 }
 
 }  // namespace
@@ -521,168 +357,6 @@ void FrontServer::Serve(std::unique_ptr<Conn> c) {
       return;
     }
   }
-}
-
-void FrontServer::ReaderLoop() {
-  std::unordered_map<Conn*, std::unique_ptr<Conn>> conns;
-  std::size_t buffered = 0;
-  auto drop = [&](Conn* c) -> std::unique_ptr<Conn> {
-    ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, c->fd, nullptr);
-    auto it = conns.find(c);
-    std::unique_ptr<Conn> owned = std::move(it->second);
-    conns.erase(it);
-    buffered -= owned->buf.size();
-    pending_ = conns.size();
-    return owned;
-  };
-  // An error answer from the reader: sent, then input is discarded until EOF or linger_ms.
-  auto reject = [&](Conn* c, int status, const std::string& code, const std::string& message) {
-    const std::string a = ErrorAnswer(status, code, message);
-    (void)!::send(c->fd, a.data(), a.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-    ::shutdown(c->fd, SHUT_WR);
-    buffered -= c->buf.size();
-    c->buf.clear();
-    c->buf.shrink_to_fit();
-    c->state = Conn::State::kLinger;
-    c->deadline = Clock::now() + std::chrono::milliseconds(lim_.linger_ms);
-    if (c->eof) Close(drop(c));
-  };
-  // After new bytes (or a hand-over): dispatch a complete request, answer an error, or wait.
-  auto progress = [&](Conn* c) {
-    if (c->state == Conn::State::kLinger) {
-      if (c->eof) Close(drop(c));
-      return;
-    }
-    if (c->buf.empty()) {
-      if (c->eof) Close(drop(c));
-      return;
-    }
-    if (c->state == Conn::State::kIdle) {
-      c->state = Conn::State::kRequest;
-      c->deadline = Clock::now() + std::chrono::milliseconds(lim_.request_timeout_ms);
-    }
-    const std::size_t before = c->buf.size();
-    Verdict v = Parse(*c, lim_);
-    buffered = buffered + c->buf.size() - before;  // Parse may normalise line ends
-    if (v.send_continue) {
-      static const char kContinue[] = "HTTP/1.1 100 Continue\r\n\r\n";
-      (void)!::send(c->fd, kContinue, sizeof kContinue - 1, MSG_NOSIGNAL | MSG_DONTWAIT);
-    }
-    if (v.kind == Verdict::kError) {
-      reject(c, v.status, v.code, v.message);
-    } else if (v.kind == Verdict::kComplete) {
-      Dispatch(drop(c));
-    } else if (c->eof) {
-      Close(drop(c));  // gave up in the middle of a request
-    }
-  };
-
-  std::vector<epoll_event> events(256);
-  auto last_scan = Clock::now();
-  while (!stopping_) {
-    const int n = ::epoll_wait(epoll_fd_, events.data(), static_cast<int>(events.size()), 100);
-    for (int i = 0; i < n && !stopping_; ++i) {
-      if (events[i].data.ptr == nullptr) {
-        std::uint64_t v;
-        while (::read(wake_fd_, &v, sizeof v) > 0) {
-        }
-        std::vector<std::unique_ptr<Conn>> in;
-        {
-          std::lock_guard<std::mutex> lock(mu_);
-          in.swap(incoming_);
-        }
-        for (auto& up : in) {
-          Conn* c = up.get();
-          if (conns.size() >= lim_.max_pending) {
-            // Too many connections without a complete request: the oldest one goes.
-            auto oldest = std::min_element(conns.begin(), conns.end(), [](auto& a, auto& b) {
-              return a.second->deadline < b.second->deadline;
-            });
-            if (oldest != conns.end()) {
-              Conn* o = oldest->first;
-              if (o->state == Conn::State::kRequest)
-                reject(o, 503, "limit_reached", "too many open connections");
-              if (conns.count(o)) Close(drop(o));
-            }
-          }
-          buffered += c->buf.size();
-          conns.emplace(c, std::move(up));
-          pending_ = conns.size();
-          epoll_event ev{};
-          ev.events = EPOLLIN | EPOLLRDHUP;
-          ev.data.ptr = c;
-          ::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, c->fd, &ev);
-          progress(c);
-        }
-        continue;
-      }
-      Conn* c = static_cast<Conn*>(events[i].data.ptr);
-      if (!conns.count(c)) continue;
-      char tmp[16384];
-      // At most 1 MiB per event and connection (epoll is level-triggered: the rest comes at
-      // the next round), so that one flooding client cannot hold the reader.
-      for (int round = 0; round < 64; ++round) {
-        const auto r = ::recv(c->fd, tmp, sizeof tmp, MSG_DONTWAIT);
-        if (r > 0) {
-          if (c->state == Conn::State::kLinger) continue;  // discarded
-          if (buffered + static_cast<std::size_t>(r) > lim_.max_buffered) {
-            reject(c, 503, "limit_reached", "the server holds too many incomplete requests");
-            break;
-          }
-          c->buf.append(tmp, static_cast<std::size_t>(r));
-          buffered += static_cast<std::size_t>(r);
-          // Parse as the bytes come (incrementally), so that a flood is cut off at the cap
-          // rather than read whole, and a complete request leaves at once.
-          progress(c);
-          if (!conns.count(c)) {
-            c = nullptr;
-            break;
-          }
-          if (c->state == Conn::State::kLinger) break;
-          continue;
-        }
-        if (r == 0) {
-          c->eof = true;
-          break;
-        }
-        if (errno == EINTR) continue;
-        if (errno != EAGAIN && errno != EWOULDBLOCK) {
-          Close(drop(c));
-          c = nullptr;
-        }
-        break;
-      }
-      if (c && conns.count(c)) progress(c);
-    }
-    const auto now = Clock::now();
-    if (now - last_scan >= std::chrono::milliseconds(100)) {
-      last_scan = now;
-      std::vector<Conn*> expired;
-      for (auto& [p, up] : conns)
-        if (now >= up->deadline) expired.push_back(p);
-      for (Conn* c : expired) {
-        if (!conns.count(c)) continue;
-        if (c->state == Conn::State::kRequest)
-          reject(c, 408, "timeout",
-                 "the request was not complete within " +
-                     std::to_string(lim_.request_timeout_ms / 1000) + " s");
-        else
-          Close(drop(c));
-      }
-    }
-  }
-  for (auto& [p, up] : conns) {
-    ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, up->fd, nullptr);
-    Close(std::move(up));
-  }
-  conns.clear();
-  pending_ = 0;
-  std::vector<std::unique_ptr<Conn>> in;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    in.swap(incoming_);
-  }
-  for (auto& up : in) Close(std::move(up));
 }
 
 }  // namespace quadlab
