@@ -7,36 +7,26 @@
 #include <signal.h>
 
 #include <CLI/CLI.hpp>
-#include <algorithm>
-#include <charconv>
-#include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
-#include <cstdlib>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <optional>
-#include <sstream>
-#include <stdexcept>
 #include <string>
 
-#include "batch.hpp"
+#include "cli_run_support.hpp"
 #include "cli_usage.hpp"
-#include "codec.hpp"
-#include "format.hpp"
 #include "gainset.hpp"
 #include "gainset_store.hpp"
-#include "sim.hpp"
-#include "sweep_runner.hpp"
 
 namespace quadlab {
 
+namespace run_cli {
+
 namespace {
 
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+using Form = SimulateField::Form;
 
 /// Said after the options in `quadlab run --help`.
 constexpr const char* kRunFooter =
@@ -51,227 +41,6 @@ Exit status: 0 ok, 1 some vehicle failed (diverged, or ran away: left the box of
 metres around the reference or tilted past limits.tilt; the others fly on), 2 bad arguments
 (or an unusable data folder). A sweep exits 0 and flags each failed member ("failed": true).
 )";
-
-/// A finite number, the whole of `s`; else a usage error naming `what`.
-double ParseNumber(const std::string& what, const std::string& s) {
-  std::size_t pos = 0;
-  double v = 0;
-  try {
-    v = std::stod(s, &pos);
-  } catch (const std::exception&) {
-    pos = 0;
-  }
-  if (pos != s.size() || s.empty() || !std::isfinite(v))
-    throw UsageError(what + ": '" + s + "' is not a finite number");
-  return v;
-}
-
-std::vector<std::string> Split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, sep)) out.push_back(item);
-  return out;
-}
-
-std::string Cell(double v) {
-  char buf[32];
-  if (std::isfinite(v))
-    std::snprintf(buf, sizeof buf, "%.4g", v);
-  else
-    std::snprintf(buf, sizeof buf, "-");
-  return buf;
-}
-
-void PrintMetricsTable(std::FILE* f, const std::vector<SeriesResult>& results) {
-  std::fprintf(f, "%-9s %-6s %8s %9s %10s %11s %9s %9s %10s %9s %9s %9s %9s\n", "vehicle", "axis",
-               "rise_s", "settle_s", "overshoot%", "ss_error", "iae", "tv", "effort", "peak_dev",
-               "recov_s", "peak_err", "err_rec_s");
-  for (const auto& r : results) {
-    for (int a = 0; a < 6; ++a) {
-      const AxisMetrics& m = r.metrics[a];
-      std::fprintf(f, "%-9s %-6s %8s %9s %10s %11s %9s %9s %10s %9s %9s %9s %9s\n",
-                   std::string(ControllerId(r.kind)).c_str(), std::string(kAxisNames[a]).c_str(),
-                   Cell(m.rise_time).c_str(), Cell(m.settling_time).c_str(),
-                   Cell(m.overshoot).c_str(), Cell(m.steady_state_error).c_str(),
-                   Cell(m.iae).c_str(), Cell(m.tv).c_str(), Cell(m.effort).c_str(),
-                   Cell(m.peak_deviation).c_str(), Cell(m.recovery_time).c_str(),
-                   Cell(m.peak_error).c_str(), Cell(m.error_recovery_time).c_str());
-    }
-    if (r.failure.failed())
-      std::fprintf(f, "%-9s %s (metrics up to t = %g s): %s\n",
-                   std::string(ControllerId(r.kind)).c_str(),
-                   std::string(VehicleStatusId(r.failure.status)).c_str(), r.failure.t,
-                   r.failure.reason.c_str());
-  }
-}
-
-/// Writes `text` to the file `out`, or to standard output for "-" (the metrics table then goes
-/// to standard error through *table). False, with a message, if the file cannot be written.
-bool WriteOutput(const std::string& out, const std::string& text, std::FILE** table) {
-  if (out == "-") {
-    std::fwrite(text.data(), 1, text.size(), stdout);
-    *table = stderr;
-    return true;
-  }
-  std::ofstream f(out, std::ios::binary);
-  f << text;
-  if (!f) std::fprintf(stderr, "quadlab run: cannot write '%s'\n", out.c_str());
-  return static_cast<bool>(f);
-}
-
-void PrintList() {
-  std::printf("scenarios:\n");
-  for (const Scenario& s : Scenarios())
-    std::printf("  %-14s %s (%g s)\n", s.id.c_str(), s.name.c_str(), s.duration);
-  std::printf("controllers:\n");
-  for (ControllerKind k : kAllControllers)
-    std::printf("  %-14s %s\n", std::string(ControllerId(k)).c_str(),
-                std::string(ControllerName(k)).c_str());
-}
-
-using Form = SimulateField::Form;
-
-/// doc[path] for a dotted path ("sweep.seeds" -> doc["sweep"]["seeds"]).
-Json& At(Json& doc, std::string_view path) {
-  Json* j = &doc;
-  for (std::size_t start = 0;;) {
-    const std::size_t dot = path.find('.', start);
-    j = &(*j)[std::string(path.substr(start, dot - start))];
-    if (dot == std::string_view::npos) return *j;
-    start = dot + 1;
-  }
-}
-
-/// "K=V" split at the first '='; a usage error naming `flag` and `expected` otherwise.
-std::pair<std::string, std::string> KeyValue(const std::string& flag, const std::string& kv,
-                                             const char* expected) {
-  const auto eq = kv.find('=');
-  if (eq == std::string::npos)
-    throw UsageError(flag + ": expected " + expected + ", got '" + kv + "'");
-  return {kv.substr(0, eq), kv.substr(eq + 1)};
-}
-
-/// The JSON value of one field from its flag's occurrences (SimulateField::Form).
-Json FieldValue(const SimulateField& f, const std::vector<std::string>& given) {
-  const std::string flag(f.flag);
-  const std::string& last = given.back();
-  switch (f.form) {
-    case Form::kString:
-      return last;
-    case Form::kNumber:
-      return ParseNumber(flag, last);
-    case Form::kInteger: {
-      // Digits: an exact unsigned integer; anything else numeric goes to the decoder, which
-      // names the range (or "must be an integer").
-      std::uint64_t u = 0;
-      const auto [p, ec] = std::from_chars(last.data(), last.data() + last.size(), u);
-      if (!last.empty() && ec == std::errc() && p == last.data() + last.size()) return u;
-      char* end = nullptr;
-      const double v = std::strtod(last.c_str(), &end);
-      if (last.empty() || *end != '\0' || !std::isfinite(v))
-        throw UsageError(flag + ": '" + last + "' is not an integer");
-      return v;
-    }
-    case Form::kList: {
-      Json a = Json::array();
-      for (const std::string& item : Split(last, ',')) a.push_back(item);
-      return a;
-    }
-    case Form::kKeyValue: {
-      Json o = Json::object();
-      for (const std::string& kv : given) {
-        const auto [k, v] = KeyValue(flag, kv, "KEY=VALUE");
-        o[k] = ParseNumber(flag + " " + k, v);
-      }
-      return o;
-    }
-    case Form::kJson: {
-      Json a = Json::array();
-      for (const std::string& text : given) {
-        auto j = ParseJsonBody(text);
-        if (!j) throw UsageError(flag + ": " + j.error().message);
-        a.push_back(j.value());
-      }
-      return a;
-    }
-    case Form::kGrid: {
-      // The Cartesian product; each later flag varies slowest.
-      std::vector<Json> grid{Json::object()};
-      for (const std::string& kv : given) {
-        const auto [key, values] = KeyValue(flag, kv, "KEY=V1,V2,...");
-        std::vector<Json> next;
-        for (const std::string& v : Split(values, ','))
-          for (Json p : grid) {
-            p[key] = ParseNumber(flag + " " + key, v);
-            next.push_back(std::move(p));
-          }
-        if (next.empty()) throw UsageError(flag + " " + key + ": no values");
-        grid = std::move(next);
-      }
-      return grid;
-    }
-    case Form::kWidths: {
-      Json o = Json::object();
-      for (const std::string& kv : Split(last, ',')) {
-        const auto [k, v] = KeyValue(flag, kv, "NAME=WIDTH");
-        o[k] = ParseNumber(flag + " " + k, v);
-      }
-      return o;
-    }
-    case Form::kSwitch:
-      return true;
-    case Form::kNone:
-      break;
-  }
-  return nullptr;
-}
-
-/// The flag that set the field an error names ("sweep.uncertainty.mass" -> --uncertainty),
-/// or "" when no single flag did.
-std::string FlagOf(const ApiError& e) {
-  const std::string& f = e.field;
-  if (e.code == "invalid_params") return f.rfind("sweep.param_sets", 0) == 0 ? "--sweep" : "--set";
-  if (f == "sweep") return "--sweep/--seeds";
-  const SimulateField* best = nullptr;
-  for (const SimulateField& d : SimulateFields()) {
-    if (d.flag.empty() || f.compare(0, d.json.size(), d.json) != 0) continue;
-    const char next = f.size() > d.json.size() ? f[d.json.size()] : '\0';
-    if ((next == '\0' || next == '.' || next == '[') &&
-        (!best || d.json.size() > best->json.size()))
-      best = &d;
-  }
-  return best ? std::string(best->flag) : std::string();
-}
-
-/// A decoder's or runner's error in the words of the command line.
-UsageError AsUsageError(const ApiError& e) {
-  std::string msg = e.message;
-  if (!e.errors.empty()) {  // invalid_params: every parameter's own message
-    msg.clear();
-    for (const ApiError& pe : e.errors) msg += (msg.empty() ? "" : "; ") + pe.message;
-    msg += " (nothing applied)";
-  }
-  const std::string flag = FlagOf(e);
-  return UsageError(flag.empty() ? msg : flag + ": " + msg);
-}
-
-/// The range of a field for its usage line, with the command line's limits ("" when the
-/// request's other fields set it).
-std::string RangeText(const SimulateField& f, const DecodeLimits& lim) {
-  double lo = f.lo, hi = f.hi;
-  if (f.json == "duration") hi = lim.max_batch_duration;
-  if (f.json == "sweep.seeds") hi = static_cast<double>(lim.max_sweep_members);
-  if (f.json == "seed" || !std::isfinite(lo) || !std::isfinite(hi)) return "";
-  return " (in [" + FormatG(lo, 6) + ", " + FormatG(hi, 6) + "])";
-}
-
-/// What the command line says besides the request.
-struct RunOptions {
-  std::string format, out, gainset, data_dir;
-  unsigned threads{0};
-  bool quiet{false}, list{false}, data_given{false};
-};
 
 int Run(const std::vector<std::string>& args) {
   CLI::App app{"Runs a scenario headless, faster than real time, and prints a metrics table.",
@@ -402,7 +171,6 @@ int Run(const std::vector<std::string>& args) {
   auto decoded = DecodeSimulateSpec(doc.dump(), CommandLineLimits());
   if (!decoded) throw AsUsageError(decoded.error());
   const SimulateSpec& spec = decoded.value();
-  const SimConfig& cfg = spec.config;
 
   std::string out = opt.out, format = opt.format;
   if (!format.empty() && out.empty()) out = "-";
@@ -411,95 +179,19 @@ int Run(const std::vector<std::string>& args) {
     format = json_ext ? "json" : "csv";
   }
 
-  if (spec.sweep) {
-    const auto t0 = std::chrono::steady_clock::now();
-    auto run = RunSimulateSweep(spec, opt.threads);
-    if (!run) throw AsUsageError(run.error());
-    const SweepOutcome& o = run.value();
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::FILE* table = stdout;
-    if (!out.empty() &&
-        !WriteOutput(out, SweepToJson(o.spec, o.members, o.envelope).dump(), &table))
-      return 2;
-    std::size_t diverged = 0;  // members with a failed vehicle (diverged or runaway)
-    for (const auto& m : o.members) diverged += m.failed();
-    if (opt.quiet) return 0;
-    std::fprintf(table,
-                 "sweep: %zu runs of %s, %g s each, in %.2f s wall (%.1f M steps/s); %zu failed\n",
-                 o.members.size(), cfg.scenario.c_str(), o.spec.duration, wall,
-                 static_cast<double>(o.members.size()) * o.spec.duration / cfg.dt *
-                     static_cast<double>(cfg.controllers.size()) / wall / 1e6,
-                 diverged);
-    if (o.spec.seeds == 0) {
-      // A grid: one row per parameter set and vehicle.
-      std::fprintf(table, "%-5s %-9s %-40s %9s %9s %9s %9s %9s\n", "set", "vehicle", "parameters",
-                   "x_settle", "x_os%", "y_settle", "z_settle", "yaw_os%");
-      for (const SweepMember& m : o.members) {
-        std::string ps;
-        for (const auto& [k, v] : o.spec.param_sets[m.set])
-          ps += (ps.empty() ? "" : " ") + k + "=" + Cell(v);
-        for (std::size_t v = 0; v < m.metrics.size(); ++v) {
-          const auto& mm = m.metrics[v];
-          const bool failed = v < m.failures.size() && m.failures[v].failed();
-          std::fprintf(
-              table, "%-5zu %-9s %-40s %9s %9s %9s %9s %9s%s\n", m.set,
-              std::string(ControllerId(cfg.controllers[v])).c_str(), ps.c_str(),
-              Cell(mm[0].settling_time).c_str(), Cell(mm[0].overshoot).c_str(),
-              Cell(mm[1].settling_time).c_str(), Cell(mm[2].settling_time).c_str(),
-              Cell(mm[5].overshoot).c_str(),
-              failed ? ("  " + std::string(VehicleStatusId(m.failures[v].status))).c_str() : "");
-        }
-      }
-      return 0;
-    }
-    std::fprintf(table, "%-9s %-6s %-15s %6s %11s %11s %11s\n", "vehicle", "axis", "metric", "n",
-                 "p5", "p50", "p95");
-    for (const SummaryRow& row : SummarizeSweep(o.spec, o.members))
-      std::fprintf(table, "%-9s %-6s %-15s %6zu %11s %11s %11s\n",
-                   std::string(ControllerId(cfg.controllers[row.vehicle])).c_str(),
-                   std::string(kAxisNames[row.axis]).c_str(), row.metric, row.n,
-                   Cell(row.p5).c_str(), Cell(row.p50).c_str(), Cell(row.p95).c_str());
-    return 0;
-  }
-
-  BatchMeta meta;
-  auto runs = RunSimulate(spec, &meta);
-  if (!runs) throw AsUsageError(runs.error());
-  const std::vector<SeriesResult>& results = runs.value();
-  std::FILE* table = stdout;
-  if (!out.empty() &&
-      !WriteOutput(out,
-                   format == "json" ? EncodeSeriesJson(results, meta) : EncodeSeriesCsv(results),
-                   &table))
-    return 2;
-  if (!opt.quiet) {
-    std::fprintf(table, "scenario %s, %g s, seed %llu, dt %g s\n", cfg.scenario.c_str(),
-                 spec.duration, static_cast<unsigned long long>(cfg.seed), cfg.dt);
-    PrintMetricsTable(table, results);
-  }
-  if (meta.status != RunStatus::kOk) {  // a runaway counts as a failure, like a divergence
-    std::size_t failed = 0;
-    for (const auto& r : results) {
-      if (!r.failure.failed()) continue;
-      ++failed;
-      std::fprintf(stderr, "quadlab run: %s\n", r.failure.reason.c_str());
-    }
-    if (meta.status == RunStatus::kPartial)
-      std::fprintf(stderr, "quadlab run: partial: %zu of %zu vehicles failed, the others flew on\n",
-                   failed, results.size());
-    return 1;
-  }
-  return 0;
+  if (spec.sweep) return RunSweepAndReport(spec, opt, out);
+  return RunSingleAndReport(spec, opt, out, format);
 }
 
 }  // namespace
 
+}  // namespace run_cli
+
 int RunMain(const std::vector<std::string>& args) {
   signal(SIGXFSZ, SIG_IGN);  // a file-size limit fails a write, it does not kill the run
   try {
-    return Run(args);
-  } catch (const UsageError& e) {
+    return run_cli::Run(args);
+  } catch (const run_cli::UsageError& e) {
     std::fprintf(stderr, "quadlab run: %s\n", e.what());
     return 2;
   }
