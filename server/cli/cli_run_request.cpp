@@ -165,9 +165,10 @@ UsageError AsUsageError(const ApiError& e) {
 }
 
 /// The range of a field for its usage line, with the command line's limits ("" when the
-/// request's other fields set it).
+/// request's other fields set it, and for a field without one: a name, a list, a switch).
 std::string RangeText(const SimulateField& f, const DecodeLimits& lim) {
   double lo = f.lo, hi = f.hi;
+  if (lo == 0 && hi == 0) return "";
   if (f.json == "duration") hi = lim.max_batch_duration;
   if (f.json == "sweep.seeds") hi = static_cast<double>(lim.max_sweep_members);
   if (f.json == "seed" || !std::isfinite(lo) || !std::isfinite(hi)) return "";

@@ -58,6 +58,18 @@ TEST(CliRunTest, BadArgumentsExitWith2) {
   for (const auto& args : bad) EXPECT_EQ(RunMain(args), 2) << args[0];
 }
 
+// The usage text gives a range for the fields that have one (numbers, widths) and for no other:
+// a name, a list or a switch once read "(in [0, 0])".
+TEST(CliRunTest, UsageGivesRangesOnlyWhereThereIsOne) {
+  ::testing::internal::CaptureStdout();
+  EXPECT_EQ(RunMain({"--help"}), 0);
+  const std::string help = ::testing::internal::GetCapturedStdout();
+  EXPECT_EQ(help.find("[0, 0]"), std::string::npos) << help;
+  EXPECT_NE(help.find("(in [0.0001, 0.01])"), std::string::npos) << help;  // --dt
+  EXPECT_NE(help.find("(in [0, 0.5])"), std::string::npos) << help;        // --uncertainty
+  EXPECT_NE(help.find("(in [0, 3600])"), std::string::npos) << help;       // --duration
+}
+
 TEST(CliRunTest, WritesCsvWithTheDocumentedColumns) {
   const std::string path = TempPath(".csv");
   ASSERT_EQ(RunMain({"--scenario", "paper-4.2", "--controllers", "pid-adrc,smc", "--duration",
