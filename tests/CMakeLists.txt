@@ -81,6 +81,8 @@ if(QUADLAB_FUZZ)
   list(REMOVE_ITEM FUZZ_CORE_SOURCES ${CMAKE_SOURCE_DIR}/src/analysis.cpp)
   file(GLOB FUZZ_WIRE_SOURCES ${CMAKE_SOURCE_DIR}/server/wire/*.cpp)  # the whole wire layer
   list(REMOVE_ITEM FUZZ_WIRE_SOURCES ${QUADLAB_OPENAPI_SOURCES})  # openapi*.cpp: needs api.hpp
+  # Encoders of live/'s structs (and of IsoTime, store/): no decoder, other include folders.
+  list(REMOVE_ITEM FUZZ_WIRE_SOURCES ${CMAKE_SOURCE_DIR}/server/wire/session_codec.cpp)
   add_executable(decode_fuzz fuzz/decode_fuzz.cpp ${FUZZ_WIRE_SOURCES} ${FUZZ_CORE_SOURCES})
   target_include_directories(decode_fuzz PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/server/wire)
   target_link_libraries(decode_fuzz PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "analysis_api.hpp"
+#include "session_codec.hpp"
 #include "sweep_runner.hpp"
 #include "tuning_api.hpp"
 
@@ -259,7 +260,15 @@ void Api::BuildRoutes() {
        .operation_id = "getSession",
        .summary = "Snapshot (the frame schema, without samples)",
        .response = "Frame",
-       .on_session = [](Api&, Q, Session& s) { return Body(s.Snapshot()); }},
+       .on_session =
+           [](Api&, Q, Session& s) {
+             // The latest frame, encoded fresh with the samples of no frame.
+             std::string body;
+             s.WithFrame([&](const Simulation& sim, const FrameMeta& meta) {
+               body = EncodeFrame(sim, meta, {});
+             });
+             return Body(std::move(body));
+           }},
       {.method = "DELETE",
        .path = "/api/sessions/{id}",
        .operation_id = "deleteSession",
@@ -275,14 +284,18 @@ void Api::BuildRoutes() {
        .operation_id = "getParams",
        .summary = "The parameter table with the current values",
        .response = "ParamList",
-       .on_session = [](Api&, Q, Session& s) { return JsonResponse(200, s.ParamsJson()); }},
+       .on_session = [](Api&, Q,
+                        Session& s) { return JsonResponse(200, ParamsToJson(s.CurrentParams())); }},
       {.method = "GET",
        .path = "/api/sessions/{id}/params/history",
        .operation_id = "paramHistory",
        .summary = "Accepted parameter changes (last 1000; source from X-QuadLab-Source, drags "
                   "merged), with the undo cursor",
        .response = "ParamHistory",
-       .on_session = [](Api&, Q, Session& s) { return JsonResponse(200, s.ParamHistoryJson()); }},
+       .on_session =
+           [](Api&, Q, Session& s) {
+             return JsonResponse(200, ParamHistoryToJson(s.ParamChanges()));
+           }},
       {.method = "PATCH",
        .path = "/api/sessions/{id}/params",
        .operation_id = "patchParams",
@@ -292,7 +305,9 @@ void Api::BuildRoutes() {
            [](Api& a, Q q, Session& s) {
              auto patch = DecodeParamPatch(q.body, a.limits());
              if (!patch) return ErrorResponse(patch.error());
-             return Answer(s.PatchParams(patch.value(), SourceOf(q, "api"), ActorRole(q)));
+             auto out = s.PatchParams(patch.value(), SourceOf(q, "api"), ActorRole(q));
+             if (!out) return ErrorResponse(out.error());
+             return JsonResponse(200, PatchOutcomeToJson(out.value()));
            }},
       {.method = "GET",
        .path = "/api/sessions/{id}/params/bandwidth",
@@ -321,7 +336,7 @@ void Api::BuildRoutes() {
                  s.PatchParamsFrom([&](const Params& p) { return DecodeBandwidthRequest(body, p); },
                                    SourceOf(q, "api"), ActorRole(q));
              if (!out) return ErrorResponse(out.error());
-             Json j = std::move(out.value());
+             Json j = PatchOutcomeToJson(out.value());
              s.WithSimulation(
                  [&](const Simulation& sim) { j["bandwidths"] = BandwidthsJson(sim.params()); });
              return JsonResponse(200, j);
@@ -335,13 +350,16 @@ void Api::BuildRoutes() {
            [](Api& a, Q q, Session& s) {
              auto ref = DecodeReference(q.body, a.limits());
              if (!ref) return ErrorResponse(ref.error());
-             return Answer(s.SetReference(ref.value()));
+             return JsonResponse(200, ReferenceOutcomeToJson(s.SetReference(ref.value())));
            }},
       {.method = "GET",
        .path = "/api/sessions/{id}/disturbances",
        .operation_id = "listDisturbances",
        .summary = "Disturbances of the session",
-       .on_session = [](Api&, Q, Session& s) { return JsonResponse(200, s.DisturbancesJson()); }},
+       .on_session =
+           [](Api&, Q, Session& s) {
+             return JsonResponse(200, DisturbanceListToJson(s.Disturbances()));
+           }},
       {.method = "POST",
        .path = "/api/sessions/{id}/disturbances",
        .operation_id = "addDisturbance",
@@ -389,7 +407,9 @@ void Api::BuildRoutes() {
            [](Api& a, Q q, Session& s) {
              auto c = DecodeControl(q.body, a.limits());
              if (!c) return ErrorResponse(c.error());
-             return Answer(s.Control(c.value(), ActorRole(q)));
+             auto out = s.Control(c.value(), ActorRole(q));
+             if (!out) return ErrorResponse(out.error());
+             return JsonResponse(200, ControlOutcomeToJson(out.value()));
            }},
       {.method = "GET",
        .path = "/api/sessions/{id}/history",

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "api.hpp"
+#include "session_codec.hpp"
 
 namespace quadlab {
 
@@ -471,7 +472,7 @@ void Api::BuildGainSetRoutes() {
              patch.values = g.values;
              auto out = s.PatchParams(patch, "gainset:" + name, ActorRole(q));
              if (!out) return ErrorResponse(out.error());
-             Json res = out.value();
+             Json res = PatchOutcomeToJson(out.value());
              res["gainset"] = name;
              res["warnings"] = g.warnings;
              return JsonResponse(200, res);

@@ -1,11 +1,10 @@
 // The change history of a session's parameters, with the undo cursor (session.hpp).
-#include "session.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "gainset.hpp"
+#include "session.hpp"
 
 namespace quadlab {
 
@@ -88,25 +87,12 @@ void ChangeHistory::Clear() {
   cursor_ = 0;
 }
 
-Json ChangeHistory::ToJson() const {
-  Json list = Json::array();
-  for (std::size_t i = 0; i < ring_.size(); ++i) {
-    const ParamChange& c = ring_[i];
-    Json keys = Json::object();
-    for (const auto& k : c.keys) keys[k.key] = Json{{"old", Num(k.before)}, {"new", Num(k.after)}};
-    list.push_back(Json{{"id", c.id},
-                        {"t", Num(c.t)},
-                        {"wall", IsoTime(c.wall_ms)},
-                        {"source", c.source},
-                        {"note", c.note},
-                        {"role", c.role},
-                        {"undone", i >= cursor_},
-                        {"changes", std::move(keys)}});
-  }
-  return Json{{"capacity", kCapacity},
-              {"can_undo", cursor_ > 0},
-              {"can_redo", cursor_ < ring_.size()},
-              {"changes", std::move(list)}};
+ParamHistory ChangeHistory::View() const {
+  ParamHistory h;
+  h.capacity = kCapacity;
+  h.cursor = cursor_;
+  h.changes.assign(ring_.begin(), ring_.end());
+  return h;
 }
 
 }  // namespace quadlab

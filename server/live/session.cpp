@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "gainset.hpp"
+#include "session_events.hpp"
 
 namespace quadlab {
 
@@ -161,36 +162,28 @@ void Session::PublishFrameLocked() {
   dirty_ = false;
 }
 
-Json Session::StatusJsonLocked() const {
-  const SessionStatus st = StatusLocked();
-  Json vehicles = Json::array();
-  for (const Vehicle& v : sim_->vehicles()) {
-    Json vj = {{"controller", std::string(ControllerId(v.kind))}};
-    AddFailureJson(vj, v.failure);
-    vehicles.push_back(std::move(vj));
-  }
-  return Json{{"session", id_},
-              {"status", std::string(StatusId(st))},
-              {"reason", sim_->any_failed() ? Json(sim_->divergence_reason()) : Json(nullptr)},
-              {"vehicles", std::move(vehicles)},
-              {"t", Num(sim_->time())},
-              {"time_scale", Num(time_scale_)},
-              {"realtime", realtime_},
-              {"scenario", sim_->config().scenario},
-              {"seq", seq_}};
+SessionState Session::StateLocked() const {
+  SessionState s;
+  s.session = id_;
+  s.status = StatusLocked();
+  if (sim_->any_failed()) s.reason = sim_->divergence_reason();
+  for (const Vehicle& v : sim_->vehicles()) s.vehicles.push_back({v.kind, v.failure});
+  s.t = sim_->time();
+  s.time_scale = time_scale_;
+  s.realtime = realtime_;
+  s.scenario = sim_->config().scenario;
+  s.seq = seq_;
+  return s;
 }
 
 void Session::PublishStatusLocked(std::string_view why) {
-  Json j = StatusJsonLocked();
-  j["event"] = std::string(why);
-  hub_->PublishEvent(std::make_shared<const std::string>(FormatSse("status", j.dump())));
+  hub_->PublishEvent(std::make_shared<const std::string>(
+      FormatSse("status", EncodeStatusEvent(StateLocked(), why))));
 }
 
 void Session::PublishParamsLocked() {
-  Json values = Json::object();
-  for (const auto& info : ParamTable()) values[info.key] = Num(GetParam(sim_->params(), info));
-  Json j = {{"session", id_}, {"values", std::move(values)}};
-  hub_->PublishEvent(std::make_shared<const std::string>(FormatSse("params", j.dump())));
+  hub_->PublishEvent(std::make_shared<const std::string>(
+      FormatSse("params", EncodeParamsEvent(id_, sim_->params()))));
 }
 
 void Session::ResetHistoryLocked() {
@@ -234,16 +227,10 @@ double Session::Time() const {
   return sim_->time();
 }
 
-std::string Session::Snapshot() const {
+Params Session::CurrentParams() const {
   std::lock_guard lk(m_);
   NoteReadLocked();
-  return EncodeFrame(*sim_, MetaLocked(), {});
-}
-
-Json Session::ParamsJson() const {
-  std::lock_guard lk(m_);
-  NoteReadLocked();
-  return ParamsToJson(sim_->params());
+  return sim_->params();
 }
 
 GainSetRecord Session::GainSetSnapshot() const {
@@ -259,11 +246,11 @@ GainSetRecord Session::GainSetSnapshot() const {
   return r;
 }
 
-Json Session::ParamHistoryJson() const {
+ParamHistory Session::ParamChanges() const {
   std::lock_guard lk(m_);
-  Json j = changes_.ToJson();
-  j["session"] = id_;
-  return j;
+  ParamHistory h = changes_.View();
+  h.session = id_;
+  return h;
 }
 
 std::uint64_t Session::param_version() const {
@@ -280,13 +267,13 @@ void Session::SetValuesLocked(const Params& values, const std::string& source,
   PublishParamsLocked();
 }
 
-Result<Json> Session::PatchParams(const ParamPatchRequest& req, const std::string& source,
-                                  const std::string& role) {
+Result<PatchOutcome> Session::PatchParams(const ParamPatchRequest& req, const std::string& source,
+                                          const std::string& role) {
   std::lock_guard lk(m_);
   return PatchParamsLocked(req, source, role);
 }
 
-Result<Json> Session::PatchParamsFrom(
+Result<PatchOutcome> Session::PatchParamsFrom(
     const std::function<Result<ParamPatchRequest>(const Params&)>& make, const std::string& source,
     const std::string& role) {
   std::lock_guard lk(m_);
@@ -295,8 +282,9 @@ Result<Json> Session::PatchParamsFrom(
   return PatchParamsLocked(req.value(), source, role);
 }
 
-Result<Json> Session::PatchParamsLocked(const ParamPatchRequest& req, const std::string& source,
-                                        const std::string& role) {
+Result<PatchOutcome> Session::PatchParamsLocked(const ParamPatchRequest& req,
+                                                const std::string& source,
+                                                const std::string& role) {
   changes_.SetRole(role);
   const Params before = sim_->params();
   if (auto e = ApplyPatchRequest(sim_->params(), req)) return *e;
@@ -305,17 +293,19 @@ Result<Json> Session::PatchParamsLocked(const ParamPatchRequest& req, const std:
   changes_.Record(before, sim_->params(), sim_->time(), is_gainset ? "gainset" : source,
                   is_gainset ? source.substr(8) : std::string(), !is_gainset);
   ++param_version_;
-  Json changed = Json::object();
+  PatchOutcome out;
+  out.session = id_;
   for (const auto& [k, v] : req.values) {
-    if (const ParamInfo* info = FindParam(k)) changed[k] = Num(GetParam(sim_->params(), *info));
+    if (const ParamInfo* info = FindParam(k))
+      out.changed.emplace_back(k, GetParam(sim_->params(), *info));
   }
   touched_ = true;
   PublishParamsLocked();
   WakeLocked();
-  return Json{{"session", id_}, {"changed", std::move(changed)}};
+  return out;
 }
 
-Result<Json> Session::SetReference(const ReferencePatch& r) {
+ReferenceOutcome Session::SetReference(const ReferencePatch& r) {
   std::lock_guard lk(m_);
   const Reference ref = ApplyReferencePatch(sim_->CurrentReference(), r);
   ReferenceTrajectory traj;
@@ -327,13 +317,13 @@ Result<Json> Session::SetReference(const ReferencePatch& r) {
   sim_->SetReference(traj);
   touched_ = true;
   WakeLocked();
-  return Json{{"session", id_}, {"reference", ReferenceToJson(sim_->CurrentReference())}};
+  return ReferenceOutcome{id_, sim_->CurrentReference()};
 }
 
-Json Session::DisturbancesJson() const {
+DisturbanceList Session::Disturbances() const {
   std::lock_guard lk(m_);
   NoteReadLocked();
-  return DisturbancesToJson(*sim_);
+  return DisturbanceList{sim_->time(), sim_->disturbances().items()};
 }
 
 Result<std::uint64_t> Session::AddDisturbance(const DisturbanceSpec& s) {
@@ -366,7 +356,7 @@ void Session::ClearDisturbances() {
   WakeLocked();
 }
 
-Result<Json> Session::Control(const ControlRequest& c, const std::string& role) {
+Result<ControlOutcome> Session::Control(const ControlRequest& c, const std::string& role) {
   using A = ControlRequest::Action;
   std::lock_guard lk(m_);
   changes_.SetRole(role);
@@ -383,9 +373,7 @@ Result<Json> Session::Control(const ControlRequest& c, const std::string& role) 
       WakeLocked();
       PublishStatusLocked("reset");
     }
-    Json st = StatusJsonLocked();
-    st["reset"] = unused;
-    return st;
+    return ControlOutcome{StateLocked(), unused};
   }
   if ((c.action == A::kResume || c.action == A::kStep) && sim_->diverged()) {
     return MakeError(409, "conflict",
@@ -472,7 +460,7 @@ Result<Json> Session::Control(const ControlRequest& c, const std::string& role) 
   const std::string why =
       c.action == A::kNone ? std::string("time_scale") : std::string(ActionId(c.action));
   PublishStatusLocked(why);
-  return StatusJsonLocked();
+  return ControlOutcome{StateLocked(), std::nullopt};
 }
 
 std::vector<SeriesResult> Session::History(double since, BatchMeta* meta) const {

@@ -15,8 +15,9 @@
 #include <thread>
 #include <vector>
 
-#include "codec.hpp"
 #include "gainset_store.hpp"
+#include "messages.hpp"
+#include "session_types.hpp"
 #include "sim.hpp"
 
 namespace quadlab {
@@ -67,22 +68,6 @@ struct SessionOptions {
   DecodeLimits limits{};
 };
 
-/// One accepted parameter change (issue 15): who, when, and every key's old -> new value.
-struct ParamChange {
-  struct Key {
-    std::string key;
-    double before, after;
-  };
-  std::uint64_t id{0};
-  double t{0};              // sim time (s)
-  std::int64_t wall_ms{0};  // Unix time (ms)
-  std::string source;       // X-QuadLab-Source (page, script, ...), gainset, load, revert
-  std::string note;         // e.g. the gain set's name
-  std::string role;         // operator | local (no token in force) | "" (the server itself)
-  std::vector<Key> keys;
-  std::chrono::steady_clock::time_point last;  // of the latest merged change
-};
-
 /// The change history of a session: a bounded ring with an undo cursor. Records before the
 /// cursor are applied, records from it on have been undone (redo re-applies them); a new
 /// change drops the undone ones. Consecutive changes of the same keys from the same source
@@ -106,7 +91,8 @@ class ChangeHistory {
   /// change); false if `id` is not an applied record in the ring.
   bool ValuesAt(std::uint64_t id, Params* current) const;
   void Clear();
-  Json ToJson() const;
+  /// The kept records and the cursor (ParamHistory, session left empty).
+  ParamHistory View() const;
   std::size_t size() const { return ring_.size(); }
   std::size_t cursor() const { return cursor_; }
   /// The role of whoever makes the next recorded change (issue 20); Record takes it and
@@ -120,21 +106,9 @@ class ChangeHistory {
   std::uint64_t next_id_{1};
 };
 
-/// What a session answers for the list endpoint.
-struct SessionInfo {
-  std::string id, scenario;
-  std::vector<ControllerKind> controllers;
-  double t{0};
-  SessionStatus status{SessionStatus::kRunning};
-  double time_scale{1};
-  std::uint64_t seed{1};
-  bool realtime{true};
-  std::size_t streams{0};
-  bool touched{false};  // changed by any request since the session was created
-};
-
 /// One live simulation. Every public method is thread-safe; commands are applied under the
-/// session mutex, so always between two physics steps.
+/// session mutex, so always between two physics steps. Answers are plain structs
+/// (session_types.hpp); the handlers encode them (wire/session_codec.hpp).
 class Session {
  public:
   /// `sim` is already built and validated (SessionManager::Create).
@@ -153,33 +127,41 @@ class Session {
   SessionInfo Info() const;
   double Time() const;
 
-  /// The latest frame (the snapshot), encoded fresh with the samples of no frame.
-  std::string Snapshot() const;
-  Json ParamsJson() const;
+  /// The snapshot (GET /api/sessions/{id}): f(sim, meta) under the session mutex with the
+  /// frame's meta, to be encoded by the caller with the samples of no frame (EncodeFrame).
+  template <class F>
+  void WithFrame(F&& f) const {
+    std::lock_guard<std::mutex> lock(m_);
+    NoteReadLocked();
+    f(static_cast<const Simulation&>(*sim_), MetaLocked());
+  }
+  /// The current parameter values.
+  Params CurrentParams() const;
   /// All or nothing; on success publishes `event: params` and returns the changed values.
   /// `source` names who made the change (X-QuadLab-Source: page, script, gainset, ...).
   /// `role`: the caller's (operator, local), kept in the change history (issue 20).
-  Result<Json> PatchParams(const ParamPatchRequest& req, const std::string& source = "api",
-                           const std::string& role = "");
+  Result<PatchOutcome> PatchParams(const ParamPatchRequest& req, const std::string& source = "api",
+                                   const std::string& role = "");
   /// PatchParams with the patch made from the current parameters under the same lock (no
   /// change can slip in between): tuning by bandwidth reads the alphas and deltas it matches.
-  Result<Json> PatchParamsFrom(const std::function<Result<ParamPatchRequest>(const Params&)>& make,
-                               const std::string& source = "api", const std::string& role = "");
+  Result<PatchOutcome> PatchParamsFrom(
+      const std::function<Result<ParamPatchRequest>(const Params&)>& make,
+      const std::string& source = "api", const std::string& role = "");
   /// The current controller values with the session's controllers and scenario (a gain set
   /// without a name).
   GainSetRecord GainSetSnapshot() const;
-  Result<Json> SetReference(const ReferencePatch& r);
-  Json DisturbancesJson() const;
+  ReferenceOutcome SetReference(const ReferencePatch& r);
+  DisturbanceList Disturbances() const;
   Result<std::uint64_t> AddDisturbance(const DisturbanceSpec& s);
   bool RemoveDisturbance(std::uint64_t id);
   void ClearDisturbances();
-  /// GET .../params/history: {"session","cursor","changes":[...]} (docs/api.md).
-  Json ParamHistoryJson() const;
+  /// GET .../params/history: the change history and its undo cursor (docs/api.md).
+  ParamHistory ParamChanges() const;
   /// Counts every accepted parameter change (the autosaver saves when it moves).
   std::uint64_t param_version() const;
   /// pause / resume / reset / step / load / time_scale / undo / redo / revert. Returns the new
-  /// status object.
-  Result<Json> Control(const ControlRequest& c, const std::string& role = "");
+  /// status.
+  Result<ControlOutcome> Control(const ControlRequest& c, const std::string& role = "");
   /// Recorded samples with t > since, per vehicle, with current metrics; and the run's meta.
   std::vector<SeriesResult> History(double since, BatchMeta* meta) const;
 
@@ -208,11 +190,11 @@ class Session {
   void PublishStatusLocked(std::string_view why);
   void PublishParamsLocked();
   /// Applies `values` (already valid) as one recorded change from `source`.
-  Result<Json> PatchParamsLocked(const ParamPatchRequest& req, const std::string& source,
-                                 const std::string& role);
+  Result<PatchOutcome> PatchParamsLocked(const ParamPatchRequest& req, const std::string& source,
+                                         const std::string& role);
   void SetValuesLocked(const Params& values, const std::string& source, const std::string& note);
   void ResetHistoryLocked();
-  Json StatusJsonLocked() const;
+  SessionState StateLocked() const;
   FrameMeta MetaLocked() const;
 
   const std::string id_;
@@ -272,8 +254,6 @@ class SessionManager {
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   std::uint64_t next_id_{1};
 };
-
-Json SessionInfoToJson(const SessionInfo& s);
 
 /// Applies a decoded patch to `p` all or nothing: the decode errors and the table's range errors
 /// are merged into one 422 (nothing changed) or p is updated.

@@ -1,11 +1,10 @@
 // The live sessions by id (session.hpp), and building a patched simulation.
-#include "session.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "gainset.hpp"
+#include "session.hpp"
 
 namespace quadlab {
 
@@ -36,21 +35,6 @@ Result<std::unique_ptr<Simulation>> BuildSimulation(const SimConfig& cfg,
     sim = std::make_unique<Simulation>(cfg, p);  // controllers start from the patched values
   }
   return sim;
-}
-
-Json SessionInfoToJson(const SessionInfo& s) {
-  Json c = Json::array();
-  for (auto k : s.controllers) c.push_back(std::string(ControllerId(k)));
-  return Json{{"id", s.id},
-              {"scenario", s.scenario},
-              {"controllers", std::move(c)},
-              {"t", Num(s.t)},
-              {"status", std::string(StatusId(s.status))},
-              {"time_scale", Num(s.time_scale)},
-              {"seed", s.seed},
-              {"realtime", s.realtime},
-              {"streams", s.streams},
-              {"touched", s.touched}};
 }
 
 // ---------------------------------------------------------------------------------------------

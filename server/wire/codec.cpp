@@ -271,9 +271,12 @@ Json DisturbanceSpecToJson(const DisturbanceSpec& s) {
 }
 
 Json DisturbancesToJson(const Simulation& sim) {
-  const double t = sim.time();
+  return DisturbancesToJson(sim.time(), sim.disturbances().items());
+}
+
+Json DisturbancesToJson(double t, const std::vector<ActiveDisturbance>& items) {
   Json list = Json::array();
-  for (const auto& d : sim.disturbances().items()) {
+  for (const auto& d : items) {
     Json j = DisturbanceSpecToJson(d.spec);
     j["id"] = d.id;
     // An impulse acts in the one step that contains its start: finished right after it.

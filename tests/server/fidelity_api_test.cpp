@@ -21,6 +21,13 @@
 namespace quadlab::fidelity_api_test {
 namespace {
 
+/// GET /api/sessions/{id}'s body: the latest frame with the samples of no frame.
+std::string Snapshot(const Session& s) {
+  std::string body;
+  s.WithFrame([&](const Simulation& sim, const FrameMeta& m) { body = EncodeFrame(sim, m, {}); });
+  return body;
+}
+
 std::string TempPath(const char* ext) {
   return ::testing::TempDir() + "quadlab_fidelity_" + std::to_string(::getpid()) + ext;
 }
@@ -190,14 +197,14 @@ TEST(FidelityLive, AFailedVehicleIsAnnouncedAndTheOthersFlyOn) {
       EXPECT_TRUE(e["reason"].is_string());
     }
   EXPECT_TRUE(announced) << "no status event for the runaway";
-  Json snap = Json::parse(s->Snapshot());
+  Json snap = Json::parse(Snapshot(*s));
   EXPECT_NEAR(snap["t"].get<double>(), 5.0, 1e-9);  // the session went on
   EXPECT_EQ(snap["vehicles"][0]["status"], "runaway");
   const double t_fail = snap["vehicles"][0]["failure"]["t"];
   ControlRequest resume;
   resume.action = ControlRequest::Action::kResume;
   ASSERT_TRUE(s->Control(resume));
-  EXPECT_EQ(Json::parse(s->Snapshot())["status"], "partial");
+  EXPECT_EQ(Json::parse(Snapshot(*s))["status"], "partial");
   // History: the runaway's samples end at its failure; the CSV says so in its closing row.
   BatchMeta meta;
   const auto hist = s->History(-1, &meta);
@@ -220,13 +227,13 @@ TEST(FidelityLive, GroundPlaneShowsLandedInTheFrame) {
   auto created = mgr.Create(spec);
   ASSERT_TRUE(created) << created.error().message;
   // paper-4.1 starts at the origin: on the ground until the climb lifts it off.
-  Json snap = Json::parse(created.value()->Snapshot());
+  Json snap = Json::parse(Snapshot(*created.value()));
   EXPECT_EQ(snap["vehicles"][0]["landed"], true);
   ControlRequest step;
   step.action = ControlRequest::Action::kStep;
   step.steps = 1000;
   ASSERT_TRUE(created.value()->Control(step));
-  snap = Json::parse(created.value()->Snapshot());
+  snap = Json::parse(Snapshot(*created.value()));
   EXPECT_EQ(snap["vehicles"][0]["landed"], false);
   mgr.StopAll();
 }

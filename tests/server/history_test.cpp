@@ -10,6 +10,7 @@
 #include "http_server.hpp"
 #include "in_process_server.hpp"
 #include "net_support.hpp"
+#include "session_codec.hpp"
 #include "temp_dir.hpp"
 
 // quadlab::history_test: a unity build puts several test files in one translation unit.
@@ -60,7 +61,7 @@ TEST(ChangeHistoryTest, MergesOneDragAndSplitsAfterTheWindow) {
   h.Record(p0, p1, 1.0, "page", "", true, t0);
   h.Record(p1, p2, 1.1, "page", "", true, t0 + std::chrono::milliseconds(400));
   ASSERT_EQ(h.size(), 1u);  // one drag
-  Json j = h.ToJson();
+  Json j = ParamHistoryToJson(h.View());
   EXPECT_EQ(j["changes"][0]["changes"]["adrc.roll.beta1"]["old"], 30);
   EXPECT_EQ(j["changes"][0]["changes"]["adrc.roll.beta1"]["new"], 32);
   // Another source, another key set, or past the window: a new record.
@@ -82,14 +83,14 @@ TEST(ChangeHistoryTest, IsBoundedAndANewChangeDropsTheUndoneOnes) {
   b.smc.M = 11;
   for (int i = 0; i < 1005; ++i) h.Record(i % 2 ? b : a, i % 2 ? a : b, i, "api", "", false);
   EXPECT_EQ(h.size(), ChangeHistory::kCapacity);
-  EXPECT_EQ(h.ToJson()["changes"][0]["id"], 6);  // the oldest five fell out
+  EXPECT_EQ(ParamHistoryToJson(h.View())["changes"][0]["id"], 6);  // the oldest five fell out
   h.MoveCursor(-2);
-  EXPECT_EQ(h.ToJson()["can_redo"], true);
+  EXPECT_EQ(ParamHistoryToJson(h.View())["can_redo"], true);
   Params c = a;
   c.smc.M = 13;
   h.Record(b, c, 0, "api", "", false);
   EXPECT_EQ(h.size(), ChangeHistory::kCapacity - 1);
-  EXPECT_EQ(h.ToJson()["can_redo"], false);
+  EXPECT_EQ(ParamHistoryToJson(h.View())["can_redo"], false);
 }
 
 // --- over HTTP --------------------------------------------------------------------------------

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "api.hpp"
+#include "session_codec.hpp"
 
 // quadlab::tuning_api_test: a unity build puts several test files in one translation unit.
 namespace quadlab::tuning_api_test {
@@ -56,7 +57,7 @@ class BandwidthApiTest : public ::testing::Test {
     });
     return v;
   }
-  std::size_t Changes() { return session_->ParamHistoryJson()["changes"].size(); }
+  std::size_t Changes() { return session_->ParamChanges().changes.size(); }
   void ExpectError(const std::string& body, int status, const std::string& code,
                    const std::string& id = "bw") {
     const double wo = Value("ladrc.roll.wo"), beta1 = Value("adrc.roll.beta1");
@@ -106,7 +107,7 @@ TEST_F(BandwidthApiTest, LadrcSetsWoWcB0InOneChangeThatOneUndoReverts) {
   EXPECT_EQ(Value("ladrc.roll.b0"), b0);  // not given: kept
   EXPECT_EQ(Value("ladrc.pitch.wo"), pitch0);
   ASSERT_EQ(Changes(), n + 1);
-  const Json last = session_->ParamHistoryJson()["changes"].back();
+  const Json last = ParamHistoryToJson(session_->ParamChanges())["changes"].back();
   EXPECT_EQ(last["source"], "page");
   EXPECT_TRUE(last["changes"].contains("ladrc.roll.wo"));
   EXPECT_TRUE(last["changes"].contains("ladrc.roll.wc"));
