@@ -48,6 +48,13 @@ struct ApiResponse {
 
 ApiResponse JsonResponse(int status, const Json& j);
 ApiResponse ErrorResponse(const ApiError& e);
+/// A body already encoded, sent as is (application/json unless the caller changes it).
+ApiResponse BodyResponse(std::string body);
+/// The request's ?format=: json (the default) or csv; 400 otherwise.
+Result<std::string> FormatOf(const ApiRequest& r);
+/// A series (a session's history, a batch run) as JSON or CSV.
+ApiResponse SeriesResponse(const std::string& format, const std::vector<SeriesResult>& runs,
+                           const BatchMeta& meta);
 
 struct Route {
   std::string method;   // GET | POST | PUT | PATCH | DELETE
@@ -122,6 +129,7 @@ class Api {
 
  private:
   void BuildRoutes();
+  void BuildSessionRoutes();  // session_api.cpp (/api/sessions and below)
   void BuildGainSetRoutes();  // gainset_api.cpp (gain sets and POST /api/compare)
   void AddRoutes(const std::vector<RouteDecl>& table);
   ApiResponse Simulate(const ApiRequest& q);  // POST /api/simulate
