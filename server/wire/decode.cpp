@@ -89,10 +89,8 @@ Result<DisturbanceSpec> DecodeDisturbanceJson(const Json& j, double now, std::st
   return Guard<DisturbanceSpec>([&]() -> Result<DisturbanceSpec> {
     const std::string where = path.empty() ? "the body" : std::string(path);
     if (!j.is_object()) return BadType(where, "a JSON object (a disturbance spec)");
-    if (auto e = CheckKeys(j, path,
-                           {"kind", "channel", "magnitude", "start", "duration", "frequency",
-                            "sample_time", "tau"}))
-      return *e;
+    const Message& m = DisturbanceMessage();
+    if (auto e = CheckKeys(j, path, m)) return *e;
     DisturbanceSpec s;
     std::optional<std::string> kind, channel;
     if (auto e = ReadString(j, path, "kind", kind)) return *e;
@@ -110,16 +108,13 @@ Result<DisturbanceSpec> DecodeDisturbanceJson(const Json& j, double now, std::st
     s.channel = *c;
     const DisturbanceLimits dl{};
     std::optional<double> magnitude, start, duration, frequency, sample_time, tau;
-    if (auto e = ReadNumber(j, path, "magnitude", -dl.max_magnitude, dl.max_magnitude, magnitude))
-      return *e;
-    if (auto e = ReadNumber(j, path, "start", 0, dl.max_start, start, true)) return *e;
-    if (auto e = ReadNumber(j, path, "duration", 0, 1e9, duration, true)) return *e;
-    if (auto e = ReadNumber(j, path, "frequency", 0, dl.max_frequency, frequency)) return *e;
-    if (auto e =
-            ReadNumber(j, path, "sample_time", dl.min_sample_time, dl.max_sample_time, sample_time))
-      return *e;
-    if (auto e = ReadNumber(j, path, "tau", dl.min_tau, dl.max_tau, tau)) return *e;
-    s.magnitude = magnitude.value_or(1.0);
+    if (auto e = ReadNumber(j, path, m.At("magnitude"), magnitude)) return *e;
+    if (auto e = ReadNumber(j, path, m.At("start"), start)) return *e;
+    if (auto e = ReadNumber(j, path, m.At("duration"), duration)) return *e;
+    if (auto e = ReadNumber(j, path, m.At("frequency"), frequency)) return *e;
+    if (auto e = ReadNumber(j, path, m.At("sample_time"), sample_time)) return *e;
+    if (auto e = ReadNumber(j, path, m.At("tau"), tau)) return *e;
+    s.magnitude = magnitude.value_or(*m.At("magnitude").def);
     s.start = start.value_or(std::isfinite(now) && now > 0 ? now : 0.0);
     s.duration = duration.value_or(s.kind == DisturbanceKind::kGust ? 2.0 : kForever);
     if (frequency) s.frequency = *frequency;
@@ -144,13 +139,13 @@ Result<DisturbanceSpec> DecodeDisturbance(std::string_view body, double now) {
 Result<ReferencePatch> DecodeReferenceJson(const Json& j, const DecodeLimits& lim) {
   return Guard<ReferencePatch>([&]() -> Result<ReferencePatch> {
     if (!j.is_object()) return BadType("the body", "a JSON object {\"x\",\"y\",\"z\",\"yaw\"}");
-    if (auto e = CheckKeys(j, "", {"x", "y", "z", "yaw"})) return *e;
+    const Message m = ReferenceMessage(lim);
+    if (auto e = CheckKeys(j, "", m)) return *e;
     ReferencePatch r;
-    const double m = lim.max_reference;
-    if (auto e = ReadNumber(j, "", "x", -m, m, r.x)) return *e;
-    if (auto e = ReadNumber(j, "", "y", -m, m, r.y)) return *e;
-    if (auto e = ReadNumber(j, "", "z", -m, m, r.z)) return *e;
-    if (auto e = ReadNumber(j, "", "yaw", -100, 100, r.yaw)) return *e;
+    if (auto e = ReadNumber(j, "", m.At("x"), r.x)) return *e;
+    if (auto e = ReadNumber(j, "", m.At("y"), r.y)) return *e;
+    if (auto e = ReadNumber(j, "", m.At("z"), r.z)) return *e;
+    if (auto e = ReadNumber(j, "", m.At("yaw"), r.yaw)) return *e;
     return r;
   });
 }
@@ -176,16 +171,16 @@ Result<SessionSpec> DecodeSessionSpec(std::string_view body, const DecodeLimits&
   const Json& j = parsed.value();
   return Guard<SessionSpec>([&]() -> Result<SessionSpec> {
     if (!j.is_object()) return BadType("the body", "a JSON object");
-    if (auto e = CheckKeys(
-            j, "", {"id", "scenario", "controllers", "seed", "realtime", "time_scale", "params"}))
-      return *e;
+    const Message m = SessionSpecMessage(lim);
+    if (auto e = CheckKeys(j, "", m)) return *e;
     SessionSpec s;
     std::optional<std::string> id, scenario;
     if (auto e = ReadString(j, "", "id", id)) return *e;
     if (id) {
-      static const std::regex re("[A-Za-z0-9_-]{1,32}");
+      const std::string& pattern = m.At("id").pattern;
+      static const std::regex re(pattern);
       if (!std::regex_match(*id, re))
-        return MakeError(422, "invalid", "id must match [A-Za-z0-9_-]{1,32}", "id");
+        return MakeError(422, "invalid", "id must match " + pattern, "id");
       s.id = *id;
     }
     if (auto e = ReadString(j, "", "scenario", scenario)) return *e;
@@ -199,14 +194,13 @@ Result<SessionSpec> DecodeSessionSpec(std::string_view body, const DecodeLimits&
       s.controllers = c.value();
     }
     std::optional<std::uint64_t> seed;
-    if (auto e = ReadUnsigned(j, "", "seed", 0, UINT64_MAX, seed)) return *e;
+    if (auto e = ReadUnsigned(j, "", m.At("seed"), seed)) return *e;
     if (seed) s.seed = *seed;
     std::optional<bool> realtime;
     if (auto e = ReadBool(j, "", "realtime", realtime)) return *e;
     if (realtime) s.realtime = *realtime;
     std::optional<double> ts;
-    if (auto e = ReadNumber(j, "", "time_scale", lim.min_time_scale, lim.max_time_scale, ts))
-      return *e;
+    if (auto e = ReadNumber(j, "", m.At("time_scale"), ts)) return *e;
     if (ts) s.time_scale = *ts;
     if (auto e = ReadParams(j, lim, s.params)) return *e;
     return s;
@@ -226,10 +220,8 @@ Result<ControlRequest> DecodeControl(std::string_view body, const DecodeLimits& 
   return Guard<ControlRequest>([&]() -> Result<ControlRequest> {
     using A = ControlRequest::Action;
     if (!j.is_object()) return BadType("the body", "a JSON object");
-    if (auto e = CheckKeys(j, "",
-                           {"action", "steps", "time_scale", "scenario", "controllers", "seed",
-                            "if_unused", "to"}))
-      return *e;
+    const Message m = ControlMessage(lim);
+    if (auto e = CheckKeys(j, "", m)) return *e;
     ControlRequest c;
     std::optional<std::string> action;
     if (auto e = ReadString(j, "", "action", action)) return *e;
@@ -248,21 +240,17 @@ Result<ControlRequest> DecodeControl(std::string_view body, const DecodeLimits& 
                        "to");
     if (c.action == A::kRevert) {
       std::optional<std::uint64_t> to;
-      if (auto e = ReadUnsigned(j, "", "to", 0, UINT64_MAX, to)) return *e;
+      if (auto e = ReadUnsigned(j, "", m.At("to"), to)) return *e;
       c.revert_to = *to;
     }
-    if (auto e =
-            ReadNumber(j, "", "time_scale", lim.min_time_scale, lim.max_time_scale, c.time_scale))
-      return *e;
+    if (auto e = ReadNumber(j, "", m.At("time_scale"), c.time_scale)) return *e;
     if (c.action == A::kNone && !c.time_scale)
       return MakeError(422, "invalid", "action (or time_scale) is required", "action");
     if (j.contains("steps")) {
       if (c.action != A::kStep)
         return MakeError(422, "invalid", "steps is only valid with action \"step\"", "steps");
       std::optional<std::uint64_t> steps;
-      if (auto e =
-              ReadUnsigned(j, "", "steps", 1, static_cast<std::uint64_t>(lim.max_steps), steps))
-        return *e;
+      if (auto e = ReadUnsigned(j, "", m.At("steps"), steps)) return *e;
       c.steps = static_cast<std::int64_t>(*steps);
     }
     const bool load_fields =
@@ -285,7 +273,7 @@ Result<ControlRequest> DecodeControl(std::string_view body, const DecodeLimits& 
       c.controllers = k.value();
     }
     std::optional<std::uint64_t> seed;
-    if (auto e = ReadUnsigned(j, "", "seed", 0, UINT64_MAX, seed)) return *e;
+    if (auto e = ReadUnsigned(j, "", m.At("seed"), seed)) return *e;
     c.seed = seed;
     if (j.contains("if_unused")) {
       if (c.action != A::kReset || c.time_scale)

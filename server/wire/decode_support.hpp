@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "codec.hpp"
+#include "request_messages.hpp"
 
 namespace quadlab::decode {
 
@@ -190,6 +191,42 @@ inline Result<std::vector<ControllerKind>> DecodeControllers(const Json& j,
     out.push_back(*k);
   }
   return out;
+}
+
+// --- Reading the fields of a declared message (messages.hpp) --------------------------------
+
+/// 400 unless every key of the object `j` is a field of `m`.
+inline std::optional<ApiError> CheckKeys(const Json& j, std::string_view path, const Message& m) {
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool known = false;
+    for (const MessageField& f : m.fields) known = known || it.key() == f.name;
+    if (!known) {
+      std::vector<std::string> names;
+      for (const MessageField& f : m.fields) names.emplace_back(f.name);
+      const std::string f = FieldPath(path, it.key());
+      return MakeError(400, "bad_request",
+                       "unknown field '" + f + "' (allowed: " + Join(names) + ")", f);
+    }
+  }
+  return std::nullopt;
+}
+
+/// An optional number field in its declared range (null is absent when it is nullable). The
+/// names of a message are string literals, so `name.data()` ends in a NUL.
+inline std::optional<ApiError> ReadNumber(const Json& j, std::string_view path,
+                                          const MessageField& f, std::optional<double>& out) {
+  return ReadNumber(j, path, f.name.data(), f.lo, f.hi, out, f.nullable);
+}
+
+/// An optional integer field in its declared range (an upper bound of 2^64 - 1 or more, which
+/// a double rounds up to 2^64, is every uint64).
+inline std::optional<ApiError> ReadUnsigned(const Json& j, std::string_view path,
+                                            const MessageField& f,
+                                            std::optional<std::uint64_t>& out) {
+  const std::uint64_t lo = f.lo > 0 ? static_cast<std::uint64_t>(f.lo) : 0;
+  const std::uint64_t hi =
+      f.hi >= 18446744073709551615.0 ? UINT64_MAX : static_cast<std::uint64_t>(f.hi);
+  return ReadUnsigned(j, path, f.name.data(), lo, hi, out);
 }
 
 /// Runs `f` and turns any escaping exception into a 400 (decoders must never throw).

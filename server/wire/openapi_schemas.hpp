@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "api.hpp"
+#include "request_messages.hpp"
 
 namespace quadlab::openapi {
 
@@ -64,6 +65,10 @@ void AddAnalyzeSchemas(Json& sc);  // AnalyzeRequest, AnalyzeResult
 void AddGainSetSchemas(Json& sc);  // GainValues, GainSetList, GainSet, GainSetPut
 // CompareSpec, CompareResult, GainSetApply
 void AddCompareSchemas(Json& sc, const SharedParts& parts);
+
+/// The schema of a declared request message (messages.hpp): its fields' types, ranges, enums,
+/// defaults and docs; parts named by the fields ("controllers", "scenario", or a schema's name).
+Json SchemaOf(const Message& m, const SharedParts& parts);
 
 /// components/schemas of the document.
 Json Schemas();

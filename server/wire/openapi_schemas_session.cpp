@@ -1,9 +1,64 @@
 // OpenAPI schemas of the live session: its parameters, disturbances and reference, the
 // session spec, control and status, the stream frame and the change history
 // (openapi_schemas.hpp).
+#include <cmath>
+
 #include "openapi_schemas.hpp"
 
 namespace quadlab::openapi {
+
+Json SchemaOf(const Message& m, const SharedParts& parts) {
+  using T = MessageField::Type;
+  Json props = Json::object();
+  Json required = Json::array();
+  for (const MessageField& f : m.fields) {
+    const std::string name(f.name);
+    if (f.required) required.push_back(name);
+    Json p = Json::object();
+    switch (f.type) {
+      case T::kPart:
+        if (f.part == "controllers")
+          p = parts.controllers;
+        else if (f.part == "scenario")
+          p = parts.scenario;
+        else
+          p = Ref(f.part);
+        break;
+      case T::kEnum:
+        p = {{"type", "string"}, {"enum", f.ids}};
+        break;
+      case T::kString:
+        p = {{"type", "string"}};
+        if (!f.pattern.empty()) p["pattern"] = "^" + f.pattern + "$";
+        break;
+      case T::kBool:
+        p = {{"type", "boolean"}};
+        if (f.def) p["default"] = *f.def != 0;
+        break;
+      case T::kNumber:
+      case T::kInteger:
+        p = {{"type", f.type == T::kNumber ? "number" : "integer"}};
+        if (f.nullable) p["nullable"] = true;
+        if (f.exclusive_lo) p["exclusiveMinimum"] = true;
+        if (std::isfinite(f.lo)) p["minimum"] = f.lo;
+        // (An integer bound of 2^64 - 1 is every uint64: no maximum to state.)
+        if (std::isfinite(f.hi) && !(f.type == T::kInteger && f.hi >= 1.8446744073709552e19))
+          p["maximum"] = f.hi;
+        if (f.def) p["default"] = *f.def;
+        break;
+    }
+    if (!f.doc.empty() && f.type != T::kPart)
+      p["description"] = f.doc;
+    else if (!f.doc.empty())
+      p = Json{{"allOf", Json::array({p})}, {"description", f.doc}};
+    props[name] = std::move(p);
+  }
+  Json schema = {{"type", "object"}};
+  if (!required.empty()) schema["required"] = std::move(required);
+  schema["additionalProperties"] = false;
+  schema["properties"] = std::move(props);
+  return schema;
+}
 
 void AddParamSchemas(Json& sc) {
   sc["Param"] = {{"type", "object"},
@@ -29,108 +84,20 @@ void AddParamSchemas(Json& sc) {
                    {"doc", {{"type", "string"}}}}}};
   sc["ParamList"] = {{"type", "array"}, {"items", Ref("Param")}};
   sc["ParamPatch"] = ParamPatchSchema();
-  const DisturbanceLimits dl{};
-  sc["DisturbanceSpec"] = {
-      {"type", "object"},
-      {"required", {"kind", "channel"}},
-      {"additionalProperties", false},
-      {"properties",
-       {{"kind", StringEnum(Ids(kDisturbanceKindIds), "signal")},
-        {"channel", StringEnum(Ids(kChannelIds), "channel")},
-        {"magnitude",
-         {{"type", "number"},
-          {"minimum", -dl.max_magnitude},
-          {"maximum", dl.max_magnitude},
-          {"default", 1},
-          {"description", "m/s^2 or rad/s^2 (impulse: m/s or rad/s; noise/dryden: std/rms)"}}},
-        {"start",
-         {{"type", "number"},
-          {"nullable", true},
-          {"minimum", 0},
-          {"maximum", dl.max_start},
-          {"description", "s (sim time); absent or null: now"}}},
-        {"duration",
-         {{"type", "number"},
-          {"nullable", true},
-          {"exclusiveMinimum", true},
-          {"minimum", 0},
-          {"description", "s; absent or null: until cleared (gust: 2 s)"}}},
-        {"frequency",
-         {{"type", "number"}, {"minimum", 0}, {"maximum", dl.max_frequency}, {"default", 1}}},
-        {"sample_time",
-         {{"type", "number"},
-          {"minimum", dl.min_sample_time},
-          {"maximum", dl.max_sample_time},
-          {"default", 0.01}}},
-        {"tau",
-         {{"type", "number"}, {"minimum", dl.min_tau}, {"maximum", dl.max_tau}, {"default", 1}}}}}};
-  sc["Reference"] = {{"type", "object"},
-                     {"additionalProperties", false},
-                     {"properties",
-                      {{"x", NumberSchema("m")},
-                       {"y", NumberSchema("m")},
-                       {"z", NumberSchema("m")},
-                       {"yaw", NumberSchema("rad")}}}};
+  const SharedParts parts = MakeSharedParts();
+  sc["DisturbanceSpec"] = SchemaOf(DisturbanceMessage(), parts);
+  sc["Reference"] = SchemaOf(ReferenceMessage(parts.lim), parts);
 }
 
 void AddSessionSpecSchema(Json& sc, const SharedParts& parts) {
-  const DecodeLimits& lim = parts.lim;
-  const Json& controllers = parts.controllers;
-  const Json& scenario = parts.scenario;
-  sc["SessionSpec"] = {
-      {"type", "object"},
-      {"additionalProperties", false},
-      {"properties",
-       {{"id", {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{1,32}$"}}},
-        {"scenario", scenario},
-        {"controllers", controllers},
-        {"seed", {{"type", "integer"}, {"minimum", 0}}},
-        {"realtime",
-         {{"type", "boolean"},
-          {"default", true},
-          {"description", "false: created paused, advanced by control step (or resume)"}}},
-        {"time_scale",
-         {{"type", "number"},
-          {"minimum", lim.min_time_scale},
-          {"maximum", lim.max_time_scale},
-          {"default", 1}}},
-        {"params", Ref("ParamPatch")}}}};
+  sc["SessionSpec"] = SchemaOf(SessionSpecMessage(parts.lim), parts);
 }
 
 void AddControlSchemas(Json& sc, const SharedParts& parts) {
-  const DecodeLimits& lim = parts.lim;
-  const Json& controllers = parts.controllers;
-  const Json& scenario = parts.scenario;
   const Json& vehicle_status = parts.vehicle_status;
   const Json& failure = parts.failure;
   const Json& session_status = parts.session_status;
-  sc["Control"] = {
-      {"type", "object"},
-      {"additionalProperties", false},
-      {"properties",
-       {{"action", StringEnum(ActionIds(),
-                              "what to do; undo/redo walk the change history "
-                              "(GET .../params/history), revert returns to change `to`")},
-        {"to",
-         {{"type", "integer"},
-          {"minimum", 0},
-          {"description", "action revert: the change id to return to (0: before the first)"}}},
-        {"steps",
-         {{"type", "integer"},
-          {"minimum", 1},
-          {"maximum", lim.max_steps},
-          {"description", "physics steps (action step; pauses first)"}}},
-        {"time_scale",
-         {{"type", "number"}, {"minimum", lim.min_time_scale}, {"maximum", lim.max_time_scale}}},
-        {"scenario", scenario},
-        {"controllers", controllers},
-        {"seed", {{"type", "integer"}, {"minimum", 0}}},
-        {"if_unused",
-         {{"type", "boolean"},
-          {"description",
-           "reset only if nobody uses the session: never changed by a request, no other event "
-           "stream, no read in the last 10 s; the answer's \"reset\" says whether it did (the "
-           "page restarts an untouched default session this way)"}}}}}};
+  sc["Control"] = SchemaOf(ControlMessage(parts.lim), parts);
   sc["Status"] = {
       {"type", "object"},
       {"properties",
