@@ -240,6 +240,7 @@ function assertScales(rep, when) {
   assert(off.length === 0, `${when}: twin-axis zeros apart: ${off.join(', ')}`);
 }
 
+// (The third case, after a reconnect, is asserted in check 5, which restarts the server.)
 await check('3 autoscale: every plot\'s y range holds the start-up transient (page opened early, after a Load); twin-axis zeros line up', async () => {
   const s = await session('ux-scale', { scenario: 'paper-4.1', controllers: ['pid-adrc'] });
   const { page, q, close, shot } = await openPage(s);
@@ -512,7 +513,7 @@ await check('6c metrics: pausing keeps the metrics table (a status event carries
   } finally { await close(); }
 });
 
-await check('5 offline and restart: the header says offline, a gain edit says the write failed, a restart is reported, no back-fill error', async () => {
+await check('5 offline and restart: the header says offline, a gain edit says the write failed, a restart is reported, no back-fill error, plots autoscaled after the reconnect', async () => {
   // The default session with two vehicles, so the restarted server's (one vehicle) differs.
   await api(port, 'POST', '/api/sessions/default/control', { action: 'load', scenario: 'paper-4.1', controllers: ['pid-adrc', 'smc'] });
   const { page, q, errors, close, shot } = await openPage('default');
@@ -546,7 +547,13 @@ await check('5 offline and restart: the header says offline, a gain edit says th
     assert(/server restarted/i.test(n) && /reset/.test(n), `notice: ${n}`);
     await until('the status readout to come back', () => q(() => document.getElementById('ro-status').textContent !== 'offline'), 3000);
     await until('plots with data', () => q(() => window.quadlab.plots.debug().plots.every((p) => p.hasData)), 8000);
-    await sleep(1500);
+    // Autoscale after a reconnect (item 3): the restarted server's default session began at
+    // t = 0, so the back-filled history holds its start-up transient and the t = 0 sample
+    // whose TD/ESO values are null; every plot's y range must still hold what it shows.
+    await until('t >= 3 s on the restarted server', () => q(() => window.quadlab.lastFrame?.t >= 3), 10000);
+    await sleep(300);
+    assertScales(await scaleReport(q), 'after a reconnect');
+    await sleep(1200);
     page.expectNetworkErrors = false;
     assert(warnings.length === 0, `console: ${warnings.join(' | ')}`);
     assert(errors.length === 0, `console errors: ${errors.join(' | ')}`);
