@@ -76,6 +76,42 @@ await check('3D canvas renders something (pixels are not blank)', async () => {
   assert(frac > 0.02, `only ${(frac * 100).toFixed(2)} % of pixels differ from the background`);
 });
 
+await check('the 3D view marks a landed vehicle (plant.ground = 1, a descent below 0)', async () => {
+  // A session of its own, so the default session's later checks are not disturbed.
+  const id = 'bt-landing';
+  const r = await api(port, 'POST', '/api/sessions', { id, scenario: 'paper-4.1', time_scale: 2, params: { 'plant.ground': 1 } }, { raw: true });
+  assert(r.status === 201 || r.status === 409, `POST /api/sessions -> ${r.status} ${JSON.stringify(r.data)}`);
+  const ctx = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+  const p = await ctx.newPage();
+  const qq = (fn, arg) => p.evaluate(fn, arg);
+  const mark = () => qq(() => {
+    const li = document.querySelector('#legend3d li');
+    const v = window.quadlab.scene.vehicles[0];
+    const f = window.quadlab.lastFrame?.vehicles?.[0];
+    // (data-mark is unset until the vehicle is first marked)
+    return { mark: li ? li.dataset.mark || '' : null, text: li?.textContent ?? '', ring: v?.shadow.material.color.getHex(),
+      landed: f?.landed, z: f?.state?.z };
+  });
+  try {
+    await p.goto(`${base}/?session=${id}`, { waitUntil: 'load' });
+    await until('the page to go live', () => qq(() => window.quadlab?.connection === 'live'), 10000);
+    // In flight: no mark, the shadow black.
+    const flying = await until('the vehicle in the air', async () => { const m = await mark(); return m.z > 1 && m.landed === false ? m : null; }, 15000);
+    await sleep(300);
+    const air = await mark();
+    assert(air.mark === '' && air.text === 'pid-adrc' && air.ring === 0x000000, `in the air (z ${flying.z.toFixed(2)}): ${JSON.stringify(air)}`);
+    // A set point below the ground: it descends and lands at z = 0.
+    await api(port, 'POST', `/api/sessions/${id}/reference`, { z: -1 });
+    const down = await until('the landed mark', async () => { const m = await mark(); return m.landed && m.mark === 'landed' ? m : null; }, 20000);
+    assert(/pid-adrc · landed/.test(down.text), `legend: ${down.text}`);
+    assert(down.ring === 0xf0b429, `contact ring colour ${down.ring?.toString(16)}`);
+    assert(down.z >= 0, `below the ground: z = ${down.z}`);
+  } finally {
+    await ctx.close();
+    await api(port, 'DELETE', `/api/sessions/${id}`, undefined, { raw: true }).catch(() => {});
+  }
+});
+
 await check('plots receive data from the frames\' samples', async () => {
   const dbg = await until('every plot to have data', async () => {
     const d = await q(() => window.quadlab.plots.debug());
@@ -134,6 +170,31 @@ await check('the Paper view runs §4.1 and §4.2 and draws Fig. 3–10 beside th
     const tilt = await q(() => document.querySelector('#paper-metrics-4-1 tr[data-controller="pid-adrc"][data-metric="max_tilt"]')?.cells.length);
     assert(tilt, 'no max tilt row');
     assert(await q(() => !!document.querySelector('#paper-metrics-4-2 tr[data-metric="recovery_time"]')), '§4.2 has no recovery time row');
+    // §4.2's disturbance rows (issue 13): the step's own effect (the run minus the same run
+    // without the step: peak_deviation, recovery_time) beside the raw peak |ref − y|. The figures
+    // are docs/paper-reproduction.md's (PID/ADRC, seed 1), within the table's display rounding.
+    const dist = await q(() => {
+      const out = {};
+      for (const m of ['peak_deviation', 'recovery_time', 'peak_error']) {
+        const tr = document.querySelector(`#paper-metrics-4-2 tr[data-controller="pid-adrc"][data-metric="${m}"]`);
+        if (!tr) continue;
+        const cells = [...tr.cells].slice(-6).map((td) => td.textContent);  // x y z φ θ ψ
+        out[m] = { label: tr.cells[0].textContent, title: tr.cells[0].title, cells, v: cells.map((c) => (c === '–' ? null : Number(c))) };
+      }
+      return out;
+    });
+    const near = (v, want, tol) => v !== null && Math.abs(v - want) <= tol;
+    const { peak_deviation: pd, recovery_time: rt, peak_error: pe } = dist;
+    assert(pd && rt && pe, `§4.2 rows: ${Object.keys(dist).join(', ')}`);
+    assert(/own effect/.test(pd.title) && /raw/.test(pe.title), `row titles: ${pd.title} | ${pe.title}`);
+    // z: the attitude step moves the altitude by 2.5e-7 m, so its own peak deviation reads 0 while
+    // the raw error after it (the climb's residual settling) is 4.5 cm.
+    assert(pd.cells[2] === '0.000' && near(pe.v[2], 0.045, 0.001), `z: peak dev ${pd.cells[2]}, peak |e| ${pe.cells[2]}`);
+    assert(near(pd.v[0], 0.086, 0.001) && near(pe.v[0], 0.125, 0.001), `x: peak dev ${pd.cells[0]}, peak |e| ${pe.cells[0]}`);
+    for (const [k, dev, rec, raw] of [[3, 1.02, 0.42, 1.42], [4, 1.02, 0.42, 1.30], [5, 1.17, 0.58, 1.11]]) {
+      assert(near(pd.v[k], dev, 0.01) && near(rt.v[k], rec, 0.01) && near(pe.v[k], raw, 0.01),
+        `axis ${k}: peak dev ${pd.cells[k]}° (want ${dev}), recov ${rt.cells[k]} s (want ${rec}), peak |e| ${pe.cells[k]}° (want ${raw})`);
+    }
     await sleep(300);
     assert(consoleErrors.length === errorsBefore, `console errors: ${consoleErrors.slice(errorsBefore).join(' | ')}`);
     // The live session went on untouched.

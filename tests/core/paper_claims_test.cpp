@@ -117,6 +117,39 @@ TEST(PaperClaims42, AttitudeDipsAtTheStepThenRecovers) {
   }
 }
 
+// The step's own effect (issue 13: the counterfactual figures, the run minus the same run
+// without the step; docs/paper-reproduction.md §4.2 quotes them), not the raw |ref - y| after
+// it. Each figure is locked at the precision the doc states it (half a unit of its last digit:
+// 1.02 deg +- 0.005 deg, 0.42 s +- 0.005 s, 8.6 cm +- 0.05 cm), so a change that makes the
+// doc's numbers wrong fails here; the run is deterministic (seed 1), so only floating-point
+// differences between builds (-O1 sanitized, -O3 Release) are left, which are far smaller.
+TEST(PaperClaims42, TheStepsOwnEffectIsWhatTheDocQuotes) {
+  const auto& m = Paper42().r[0].metrics;  // pid-adrc; [0..5] = x y z roll pitch yaw
+  constexpr double kHalfCentiDeg = 0.005 * kDeg;
+  EXPECT_NEAR(m[3].peak_deviation, 1.02 * kDeg, kHalfCentiDeg);
+  EXPECT_NEAR(m[4].peak_deviation, 1.02 * kDeg, kHalfCentiDeg);
+  EXPECT_NEAR(m[5].peak_deviation, 1.17 * kDeg, kHalfCentiDeg);
+  EXPECT_NEAR(m[3].recovery_time, 0.42, 0.005);
+  EXPECT_NEAR(m[4].recovery_time, 0.42, 0.005);
+  EXPECT_NEAR(m[5].recovery_time, 0.58, 0.005);
+  // The raw figures the doc gives beside them (1.42, 1.30, 1.11 deg) are larger on roll and
+  // pitch: they count the climb's residual attitude error too.
+  EXPECT_NEAR(m[3].peak_error, 1.42 * kDeg, kHalfCentiDeg);
+  EXPECT_NEAR(m[4].peak_error, 1.30 * kDeg, kHalfCentiDeg);
+  EXPECT_NEAR(m[5].peak_error, 1.11 * kDeg, kHalfCentiDeg);
+  // x: 8.6 cm (raw 12.5 cm); within 20 s it does not get back within 1.75 cm of the
+  // undisturbed run (11.4 s with --duration 30), so no recovery time.
+  EXPECT_NEAR(m[0].peak_deviation, 0.086, 0.0005);
+  EXPECT_NEAR(m[0].peak_error, 0.125, 0.0005);
+  EXPECT_TRUE(std::isnan(m[0].recovery_time)) << m[0].recovery_time;
+  // z: the attitude step moves the altitude by 2.5e-7 m ("about 0"); the raw 4.5 cm is the
+  // climb's residual settling. 1e-6 m: four times the measured effect, 45,000 times below the
+  // raw figure.
+  EXPECT_LT(m[2].peak_deviation, 1e-6);
+  EXPECT_EQ(m[2].recovery_time, 0.0);  // never left the band around the undisturbed run
+  EXPECT_NEAR(m[2].peak_error, 0.045, 0.0005);
+}
+
 // "the white gaussian noise ..., the unit step disturbance ... and the model uncertainties have
 // been compensated effectively": z3 follows the true total disturbance — about 0 before the
 // step and about b0 (1 + dI) = 2.1 rad/s^2 after it (u settles near -(1 + dI) to cancel the
