@@ -70,6 +70,122 @@ const shown = (q) => q(() => {
   };
 });
 
+/**
+ * What the Bode plots and the pole map paint (issue 16 §6), read from their canvases:
+ *  - per vehicle with a gain margin, its marks on the magnitude plot (at the phase crossover: a
+ *    dashed line and a bar from 0 dB down to −GM), and per vehicle with a phase margin, its
+ *    marks on the phase plot (at the gain crossover: a dashed line and a bar from −180° to the
+ *    phase there), as the rows drawMarkers painted (the plot redrawn without it for comparison),
+ *    and the labels drawn ("GM … dB", "PM …°"), caught by redrawing once with fillText observed;
+ *  - on the pole map, the fraction of sample points in the left half-plane painted the stable
+ *    region's green tint and in the right half the unstable one's red tint.
+ * Vehicles whose crossovers lie within 8 px of another's are left out (their marks overlap).
+ */
+const paintedMarks = (q) => q(async () => {
+  const a = window.quadlab.analysis;
+  const [mag, phase] = a.bode;
+  // The marks are what drawMarkers adds: each plot as drawn, then redrawn without it; a row
+  // of the 5 px wide column around X is marked where the two differ.
+  const frame = () => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)));
+  const snap = (u) => u.ctx.getImageData(0, 0, u.ctx.canvas.width, u.ctx.canvas.height);
+  const drawn = new Map([[mag, snap(mag)], [phase, snap(phase)]]);
+  const own = a.drawMarkers;
+  a.drawMarkers = () => {};
+  mag.redraw(false, false);
+  phase.redraw(false, false);
+  await frame();
+  const bare = new Map([[mag, snap(mag)], [phase, snap(phase)]]);
+  a.drawMarkers = own;
+  // (rows with at least `cols` differing pixels: the 1 px dashed line differs in one or two
+  // columns, the 3 px bar in three or more)
+  const rows = (u, X, lo, hi, cols) => {
+    const A = drawn.get(u), B = bare.get(u);
+    let hit = 0;
+    for (let y = lo; y <= hi; y++) {
+      let n = 0;
+      for (let x = X - 2; x <= X + 2; x++) {
+        const k = (y * A.width + x) * 4;
+        if (Math.abs(A.data[k] - B.data[k]) + Math.abs(A.data[k + 1] - B.data[k + 1]) + Math.abs(A.data[k + 2] - B.data[k + 2]) + Math.abs(A.data[k + 3] - B.data[k + 3]) > 24) n++;
+      }
+      if (n >= cols) hit++;
+    }
+    return hit / (hi - lo + 1);
+  };
+  // line: the dashed line at the crossover over the plot's height (4 px on, 3 off: 4/7 of the
+  // rows); painted: the 3 px bar (all of its rows; null when shorter than 5 px: the magnitude
+  // scale spans hundreds of dB, so a 12 dB bar is 3 px tall).
+  const bar = (u, x, y0, y1) => {
+    const X = Math.round(u.valToPos(x, 'x', true));
+    const top = Math.round(u.bbox.top), bottom = Math.round(u.bbox.top + u.bbox.height) - 1;
+    const lo = Math.round(Math.min(u.valToPos(y0, 'y', true), u.valToPos(y1, 'y', true))) + 2;
+    const hi = Math.round(Math.max(u.valToPos(y0, 'y', true), u.valToPos(y1, 'y', true))) - 2;
+    return { line: rows(u, X, top, bottom, 1), painted: hi - lo < 4 ? null : rows(u, X, lo, hi, 3) };
+  };
+  const bars = [];
+  for (const v of a.result.vehicles) {
+    const src = v.data.loops[a.loop];
+    if (!src) continue;
+    const others = a.result.vehicles.filter((w) => w !== v).map((w) => w.data.loops[a.loop]).filter(Boolean);
+    const apart = (key) => others.every((o) => !(o[key] > 0) || Math.abs(mag.valToPos(o[key], 'x', true) - mag.valToPos(src[key], 'x', true)) > 8);
+    if (src.phase_crossover > 0 && src.gain_margin_db !== null && apart('phase_crossover'))
+      bars.push({ v: v.controller, kind: 'GM', margin: src.gain_margin_db, ...bar(mag, src.phase_crossover, 0, -src.gain_margin_db) });
+    if (src.crossover > 0 && src.phase_margin_deg !== null && apart('crossover')) {
+      // The phase at the crossover, interpolated on log ω as the panel does.
+      const i = src.w.findIndex((w) => w >= src.crossover);
+      const f = (Math.log(src.crossover) - Math.log(src.w[i - 1])) / (Math.log(src.w[i]) - Math.log(src.w[i - 1]));
+      const ph = src.phase_deg[i - 1] + f * (src.phase_deg[i] - src.phase_deg[i - 1]);
+      bars.push({ v: v.controller, kind: 'PM', margin: src.phase_margin_deg, ...bar(phase, src.crossover, ph - src.phase_margin_deg, ph) });
+    }
+  }
+  const texts = [];
+  for (const u of [mag, phase]) {
+    const ctx = u.ctx;
+    ctx.fillText = function (t, ...rest) { texts.push(String(t)); return CanvasRenderingContext2D.prototype.fillText.call(this, t, ...rest); };
+    u.redraw(false, false);
+  }
+  await frame();
+  for (const u of [mag, phase]) delete u.ctx.fillText;
+  // The pole map's half-planes (the canvas is in device pixels; the map in CSS pixels).
+  const cv = document.getElementById('an-poles');
+  const W = cv.clientWidth, H = cv.clientHeight, k = cv.width / W, pad = 28;
+  const img = cv.getContext('2d').getImageData(0, 0, cv.width, cv.height).data;
+  const px = (x, y) => { const i = (Math.round(y * k) * cv.width + Math.round(x * k)) * 4; return [img[i], img[i + 1], img[i + 2], img[i + 3]]; };
+  // Sample points clear of the poles' crosses (7 px): what is left is the tint, or a grid line
+  // or tick label on it (a sixth of the points in the two-vehicle check).
+  const poles = a.poles().map(({ p }) => [a.map.X(p.re), a.map.Y(p.im)]);
+  const clear = (x, y) => poles.every(([X, Y]) => Math.hypot(X - x, Y - y) > 7);
+  let green = 0, red = 0, nl = 0, nr = 0;
+  for (let iy = 1; iy < 12; iy++) {
+    for (let ix = 1; ix < 12; ix++) {
+      const y = pad + ((H - 2 * pad) * (iy + 0.37)) / 12.5;
+      const xl = pad + ((W / 2 - pad) * (ix + 0.41)) / 12.5, xr = W / 2 + ((W / 2 - pad) * (ix + 0.41)) / 12.5;
+      const l = px(xl, y), r = px(xr, y);
+      if (clear(xl, y)) { nl++; if (l[3] >= 15 && l[3] <= 40 && l[1] > l[0] + 60 && l[1] > l[2]) green++; }
+      if (clear(xr, y)) { nr++; if (r[3] >= 8 && r[3] <= 25 && r[0] > r[1] + 60) red++; }
+    }
+  }
+  return { bars, texts, stable: nl > 40 ? green / nl : null, unstable: nr > 40 ? red / nr : null };
+});
+
+/** The marks of `kinds` ('GM', 'PM') drawn for each of `vehicles`, labelled with their values;
+ *  both half-planes of the pole map tinted. */
+function assertMarks(m, kinds, vehicles) {
+  for (const k of kinds) {
+    for (const v of vehicles) assert(m.bars.some((b) => b.kind === k && b.v === v), `no ${k} bar measured for ${v}: ${JSON.stringify(m.bars)}`);
+  }
+  // The dashed line (4 px on, 3 off) paints 4/7 of the rows; the bar all of its own.
+  const faint = m.bars.filter((b) => !(b.line >= 0.45 && (b.painted === null || b.painted >= 0.85)));
+  assert(faint.length === 0, `margin bars not drawn: ${JSON.stringify(faint)}`);
+  for (const b of m.bars) {
+    const unit = b.kind === 'GM' ? ' dB' : '°';
+    const label = m.texts.find((t) => t.startsWith(`${b.kind} `) && t.endsWith(unit) && Math.abs(Number(t.slice(3, -unit.length)) - b.margin) <= 0.01 * Math.abs(b.margin) + 0.01);
+    assert(label, `no "${b.kind} ${b.margin.toFixed(2)}${unit}" label for ${b.v}: ${m.texts.filter((t) => /^(GM|PM) /.test(t)).join(', ')}`);
+  }
+  // (Grid lines and labels cover some points: 83 % measured with two vehicles; 0 without the tint.)
+  assert(m.stable > 0.6, `the stable half of the pole map is not shaded: ${(100 * m.stable).toFixed(0)} % of points`);
+  assert(m.unstable > 0.6, `the unstable half is not tinted: ${(100 * m.unstable).toFixed(0)} % of points`);
+}
+
 /** Largest relative move of any pole between two pole lists of the same length (sorted by |z|). */
 function poleShift(a, b) {
   if (a.length !== b.length) return Infinity;
@@ -121,6 +237,10 @@ await check('analysis: dragging the LADRC roll wc slider moves the poles and cha
     assert(after.rows['ladrc#1.roll'] !== before.rows['ladrc#1.roll'], `LADRC roll row unchanged: ${after.rows['ladrc#1.roll']}`);
     assert(after.rows['pid-adrc#0.roll'] === before.rows['pid-adrc#0.roll'], 'the pid-adrc row changed');
     assert(after.crossover.ladrc > before.crossover.ladrc, `crossover ${before.crossover.ladrc} -> ${after.crossover.ladrc}`);
+    // The margins marked on the Bode plots (the two vehicles' roll phase crossovers, 56 and
+    // 58 rad/s, share one pixel column: their GM bars are checked in the one-vehicle check below),
+    // the stable region shaded on the pole map.
+    assertMarks(await paintedMarks(q), ['PM'], ['pid-adrc', 'ladrc']);
     await shot('analysis-drag.png');
     assert(!errors.length, `console errors: ${errors.join(' | ')}`);
   } finally { await close(); }
@@ -252,6 +372,8 @@ await check('bandwidth: LADRC ωc slider sets ladrc.roll.wc in one change; the A
       const op = window.quadlab.analysis.result?.vehicles[0]?.data.operating_point.reference;
       return op && Math.abs(op.x - 1) < 1e-9 && Math.abs(op.yaw - 0.3) < 1e-9;
     }), 15000);
+    // One vehicle: both margins marked on the roll loop's Bode plots, the stable region shaded.
+    assertMarks(await paintedMarks(q), ['GM', 'PM'], ['ladrc']);
     await shot('bandwidth-ladrc.png');
     assert(!errors.length, `console errors: ${errors.join(' | ')}`);
   } finally { await close(); }

@@ -338,6 +338,48 @@ TEST(AnalysisTest, SmcWithoutABoundaryLayerHasNoLinearisation) {
   EXPECT_NO_THROW(Analyze(p, ControllerKind::kSmc, 0.001, {{0, 0, 3, 0}, {}, {}}, {}));
 }
 
+// Bad input "a diverged linearisation" (§5): the wire cannot reach it (POST /api/analyze bounds
+// the operating point to +-1000 m, where the step map stays finite), so the analysis is called
+// directly at a given point whose state is finite but whose step overflows: vx = 1.5e308 m/s
+// (RK4 sums k1 + 2 k2 + 2 k3 + k4 of the position's derivative, vx, which is inf).
+TEST(AnalysisTest, AStepMapThatOverflowsIsADivergedLinearisation) {
+  const Params p;
+  OperatingPointSpec spec;
+  spec.reference = {0, 0, 2, 0};
+  State s;
+  s.z = 2;
+  s.vx = 1.5e308;
+  spec.plant = s;
+  const auto code_of = [](auto&& f) -> std::string {
+    try {
+      f();
+    } catch (const AnalysisError& e) {
+      return e.code() + ": " + e.what();
+    }
+    return "no error";
+  };
+  // Analyze (what the API calls) stops at the operating point: its step is not finite.
+  for (ControllerKind k : {ControllerKind::kPidAdrc, ControllerKind::kLadrc, ControllerKind::kPid})
+    EXPECT_EQ(code_of([&] { Analyze(p, k, 0.001, spec, {}); }),
+              "diverged: the step map is not finite at the given point")
+        << ControllerId(k);
+  // Linearize at such a point (no check of the point first): its Jacobian is not finite.
+  OperatingPoint op;
+  op.reference = spec.reference;
+  op.plant = s;
+  AnyController c(ControllerKind::kPidAdrc);
+  c.Reset(p, s);
+  op.controller.resize(static_cast<std::size_t>(ControllerStateSize(ControllerKind::kPidAdrc)));
+  GetControllerState(c, op.controller.data());
+  EXPECT_EQ(code_of([&] { Linearize(p, ControllerKind::kPidAdrc, 0.001, op); }),
+            "diverged: the linearisation is not finite at the operating point");
+  // The same point with a finite step is analysed (the error is about the overflow, not the
+  // speed): vx = 100 m/s gives a local approximation, not an error.
+  s.vx = 100;
+  spec.plant = s;
+  EXPECT_EQ(code_of([&] { Analyze(p, ControllerKind::kPidAdrc, 0.001, spec, {}); }), "no error");
+}
+
 TEST(AnalysisTest, PolesReportContinuousEquivalentsAndDominantStates) {
   Params p = ZeroDrag();
   p.ladrc[0] = {30, 6, 1};
