@@ -41,7 +41,7 @@ else
   # compute. Those with wall-clock thresholds (docs/testing.md, "Wall-clock thresholds") run
   # after them, one at a time: two at once starved Faults.ClientThatStopsReading...'s heavy
   # session under TSan (21 frames in 4 s).
-  TIMED='^(Faults|ServerLimits|SlowClients|BatchShutdown|BatchCancel|StoreStressTest|StoreCrashTest)[.]|^ServerTest[.](FramesAt60Hz|ConcurrentStreams)|^ValuesTest[.]TimeScale'
+  TIMED='^(Faults|ServerLimits|SlowClients|BatchShutdown|BatchCancel|StoreStressTest|StoreCrashTest)[.]|^ServerTest[.](FramesAt60Hz|ConcurrentStreams)|^ValuesTest[.]TimeScale|^HistoryTest[.]Autosaves'
   sanitized_ctest() {  # build dir, label regex, per-test timeout
     local rc=0
     ctest --test-dir "$1" -L "$2" -E "$TIMED" -j2 --output-on-failure --timeout "$3" || rc=1

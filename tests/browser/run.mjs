@@ -373,6 +373,51 @@ await check('the Compare panel runs A against B and colours the delta table', as
   await until('Revert to A applied the set', async () => (await paramValue(K1)) === 7.7, 5000);
 });
 
+await check('the Compare panel: A defaults to "before my last edits", A is drawn dashed and B solid, Keep B saves B', async () => {
+  // Two edits of different keys (not merged into one record): A is today's values with the
+  // newest one undone, B the session as it is.
+  const K2 = 'adrc.pitch.k1';
+  const k2Before = await paramValue(K2);
+  await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [K1]: 6.6 });
+  await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [K2]: k2Before + 1.5 });
+  await until('the newest change in the log', () => q((k) => (document.querySelector('#wb-log li[data-id]')?.textContent || '').includes(`${k} `), K2), 5000);
+  await page.reload({ waitUntil: 'load' });  // a fresh page: its default A, no choice made
+  await until('live', () => q(() => window.quadlab?.connection === 'live'), 10000);
+  await page.click('#tab-tune');
+  await until('the sets listed', () => q(() => !!document.querySelector('#wb-sets li[data-name="bt set 1"]')), 5000);
+  const a0 = await q(() => { const o = document.querySelector('#wb-a').selectedOptions[0]; return `${o.value}|${o.textContent}`; });
+  assert(a0 === '|before my last edits', `A defaults to ${a0}`);
+  const sent = page.waitForRequest((r) => r.method() === 'POST' && new URL(r.url()).pathname === '/api/compare', { timeout: 20000 });
+  await page.fill('#wb-duration', '4');
+  await page.click('#wb-run');
+  const spec = JSON.parse((await sent).postData());
+  assert(spec.b?.session === SESSION, `B: ${JSON.stringify(spec.b)}`);
+  assert(spec.a?.params && spec.a.params[K2] === k2Before && spec.a.params[K1] === 6.6,
+    `A: ${K2} = ${spec.a?.params?.[K2]} (want ${k2Before}), ${K1} = ${spec.a?.params?.[K1]} (want 6.6)`);
+  assert(Object.keys(spec.a.params).every((k) => /^(pid|adrc|smc|ladrc|att_pid)\./.test(k)), 'A carries non-gain keys');
+  await until('the compare plots', () => q(() => window.quadlab.workbench.plots.length === 3 && !document.querySelector('#wb-keep').disabled), 20000);
+  const styles = await q(() => window.quadlab.workbench.plots.map((u) => u.series.slice(1).map((s, i) => ({
+    label: s.label, dash: s.dash || null, stroke: typeof s.stroke === 'function' ? s.stroke(u, i + 1) : s.stroke }))));
+  for (const plot of styles) {
+    assert(plot.length >= 6 && plot.length % 2 === 0, `series: ${JSON.stringify(plot)}`);
+    for (let i = 0; i < plot.length; i += 2) {
+      const [a, b] = [plot[i], plot[i + 1]];
+      assert(/ A$/.test(a.label) && Array.isArray(a.dash) && a.dash.length > 0, `A not dashed: ${JSON.stringify(a)}`);
+      assert(/ B$/.test(b.label) && (b.dash === null || b.dash.length === 0), `B not solid: ${JSON.stringify(b)}`);
+      assert(a.stroke === b.stroke && a.label.slice(0, -2) === b.label.slice(0, -2), `A and B of one signal differ in colour: ${JSON.stringify([a, b])}`);
+    }
+  }
+  // Keep B: saves the current values under the name asked for.
+  page.once('dialog', (d) => d.accept('kept b'));
+  await page.click('#wb-keep');
+  const kept = await until('the kept set on the server', async () => {
+    try { return await api(port, 'GET', '/api/gainsets/kept%20b'); } catch { return null; }
+  }, 5000);
+  assert(kept.params[K1] === 6.6 && kept.params[K2] === k2Before + 1.5 && kept.note === 'kept from Compare', JSON.stringify(kept).slice(0, 300));
+  await until('the kept set listed', () => q(() => !!document.querySelector('#wb-sets li[data-name="kept b"]')), 5000);
+  await api(port, 'PATCH', `/api/sessions/${SESSION}/params`, { [K2]: k2Before });
+});
+
 await check('the page reconnects after the server is killed and restarted on the same port', async () => {
   // A non-default value that the restarted server will not have: the page must re-fetch params.
   const table = listOf(await api(port, 'GET', `/api/sessions/${SESSION}/params`), 'params');

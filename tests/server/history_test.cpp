@@ -209,7 +209,13 @@ double WaitForAutosave(const Client& c, const std::string& key, double value, do
 TEST_F(HistoryTest, AutosavesWithinTwoSecondsAndOffersTheValuesAfterARestart) {
   EXPECT_EQ(cli_.c().Get("/api/gainsets/autosave:default")->status, 404);  // nothing changed
   ASSERT_EQ(cli_.Patch(R"({"adrc.roll.beta1":47})", "page"), 200);
-  const double limit = testnet::kSanitized ? 10.0 : 2.0;
+  // "At most 2 s after the last change" in every build, sanitized ones too (CI runs the server
+  // tests only sanitized): the autosave is a timer (a pass every autosave_ms = 500 ms) plus one
+  // store write (one transaction, the session's controller gains), so the wait is at most
+  // 0.5 s + one write + one 25 ms poll of GET. The sanitizers slow the CPU part (milliseconds
+  // at -O3), not the timer, which leaves well over a second of slack for them. scripts/test.sh
+  // runs it alone (TIMED), as every test with a wall-clock bound.
+  const double limit = 2.0;
   EXPECT_LT(WaitForAutosave(cli_, "adrc.roll.beta1", 47, limit), limit);
   ASSERT_EQ(cli_.Patch(R"({"adrc.roll.beta1":48})", "page"), 200);
   EXPECT_LT(WaitForAutosave(cli_, "adrc.roll.beta1", 48, limit), limit);

@@ -56,7 +56,10 @@ TEST(StoreStressTest, EightSaveWhileEightApplyAndEightList) {
   HttpServer server(opt);
   ASSERT_TRUE(server.Start());
   const int port = server.port();
-  const double seconds = testnet::kSanitized ? 3.0 : 10.0;
+  // 10 s in every build, as issue 15 asks: CI runs the server tests only sanitized (ASan+UBSan,
+  // TSan), so a shorter sanitized run was the only one CI ever made. The operations are slower
+  // there, not fewer kinds of overlap; scripts/test.sh runs this test alone (TIMED).
+  const double seconds = 10.0;
   const auto end = Clock::now() + std::chrono::duration<double>(seconds);
 
   std::atomic<long> saves{0}, applies{0}, lists{0}, torn{0}, errors{0};
@@ -114,7 +117,7 @@ TEST(StoreStressTest, EightSaveWhileEightApplyAndEightList) {
   for (auto& t : threads) t.join();
   EXPECT_EQ(torn.load(), 0);
   EXPECT_EQ(errors.load(), 0);
-  // No thread starved: every saver, applier and lister finished several operations in the 3 s
+  // No thread starved: every saver, applier and lister finished several operations in the 10 s
   // (Release does about 30 each; under TSan at -O1 lists came to 44 in all, so no total floor:
   // speed is for the benchmarks, this checks that the store serves all three kinds at once).
   for (int k = 0; k < 24; ++k)
