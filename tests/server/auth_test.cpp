@@ -5,9 +5,13 @@
 // error body, the constant-time compare, and `quadlab serve`'s token sources.
 #include "auth.hpp"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +25,7 @@
 #include "in_process_server.hpp"
 #include "net_support.hpp"
 #include "serve.hpp"
+#include "serve_process.hpp"
 #include "temp_dir.hpp"
 
 // quadlab::auth_test: a unity build puts several test files in one translation unit.
@@ -530,6 +535,101 @@ TEST(ServeTokens, ExitStatus2ForAShortToken) {
   const int rc = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(rc));
   EXPECT_EQ(WEXITSTATUS(rc), 2);
+}
+
+// --- the start-up links (issue 20: "usable URLs with a real host, not 0.0.0.0, and the viewer
+// link beside") -------------------------------------------------------------------------------
+
+/// The IPv4 addresses of this machine's interfaces.
+std::vector<std::string> LocalIpv4() {
+  std::vector<std::string> out;
+  ifaddrs* list = nullptr;
+  if (::getifaddrs(&list) != 0) return out;
+  for (ifaddrs* a = list; a; a = a->ifa_next) {
+    if (!a->ifa_addr || a->ifa_addr->sa_family != AF_INET) continue;
+    char buf[INET_ADDRSTRLEN];
+    const auto* in = reinterpret_cast<const sockaddr_in*>(a->ifa_addr);
+    if (::inet_ntop(AF_INET, &in->sin_addr, buf, sizeof buf)) out.emplace_back(buf);
+  }
+  ::freeifaddrs(list);
+  return out;
+}
+
+TEST(ServeLinks, LinkHostIsARealHostNeverTheWildcard) {
+  auto host = [](const std::string& bind, std::vector<std::string> allowed = {}) {
+    ServerOptions o;
+    o.bind = bind;
+    o.allowed_hosts = std::move(allowed);
+    return LinkHost(o);
+  };
+  // The first --allow-host: the name the Host check accepts, so the link passes it.
+  EXPECT_EQ(host("0.0.0.0", {"lab.example", "other.example"}), "lab.example");
+  EXPECT_EQ(host("127.0.0.1", {"lab.example"}), "lab.example");
+  // A bound address is the link's host; an IPv6 literal in brackets.
+  EXPECT_EQ(host("127.0.0.1"), "127.0.0.1");
+  EXPECT_EQ(host("localhost"), "127.0.0.1");
+  EXPECT_EQ(host("192.168.7.20"), "192.168.7.20");
+  EXPECT_EQ(host("fe80::1"), "[fe80::1]");
+  // Every interface: an address of this machine beyond loopback (127.0.0.1 only if it has none).
+  const std::vector<std::string> mine = LocalIpv4();
+  bool beyond = false;
+  for (const auto& a : mine) beyond |= a.rfind("127.", 0) != 0;
+  for (const char* any : {"0.0.0.0", "::"}) {
+    const std::string h = host(any);
+    in_addr parsed{};
+    ASSERT_EQ(::inet_pton(AF_INET, h.c_str(), &parsed), 1) << any << " -> " << h;
+    EXPECT_NE(h, "0.0.0.0");
+    EXPECT_NE(std::find(mine.begin(), mine.end(), h), mine.end()) << h << " is not an address here";
+    if (beyond)
+      EXPECT_NE(h.rfind("127.", 0), 0u) << any << " -> " << h;
+    else
+      EXPECT_EQ(h, "127.0.0.1");
+  }
+}
+
+/// The operator and viewer lines `quadlab serve` printed, or "" (see ServeMain).
+std::string LinkLine(const std::string& log, const std::string& role) {
+  const auto at = log.find("  " + role + " (");
+  if (at == std::string::npos) return "";
+  return log.substr(at, log.find('\n', at) - at);
+}
+
+TEST(ServeLinks, StartUpPrintsTheOperatorAndTheViewerLink) {
+  TempDir dir("quadlab-links");
+  {  // On loopback with --allow-host: the links use that name.
+    auto srv = testproc::ServeProcess::Start(
+        QUADLAB_BIN, dir.path(), dir / "a.out",
+        {"--token", kOp, "--viewer-token", kViewer, "--allow-host", "lab.example"});
+    ASSERT_GT(srv.port(), 0) << srv.Log();
+    const std::string base = "http://lab.example:" + std::to_string(srv.port()) + "/?token=";
+    const std::string log = srv.Log();
+    EXPECT_EQ(LinkLine(log, "operator"), "  operator (may change everything): " + base + kOp)
+        << log;
+    EXPECT_EQ(LinkLine(log, "viewer"), "  viewer (watch and read only):     " + base + kViewer)
+        << log;
+  }
+  {  // Bound to every interface (a token is then required): never 0.0.0.0 in a link, but the
+     // address LinkHost finds, the same in both links.
+    auto srv = testproc::ServeProcess::Start(
+        QUADLAB_BIN, dir.path(), dir / "b.out",
+        {"--bind", "0.0.0.0", "--token", kOp, "--viewer-token", kViewer});
+    ASSERT_GT(srv.port(), 0) << srv.Log();
+    ServerOptions any;
+    any.bind = "0.0.0.0";
+    const std::string base =
+        "http://" + LinkHost(any) + ":" + std::to_string(srv.port()) + "/?token=";
+    const std::string log = srv.Log();
+    EXPECT_EQ(log.find("0.0.0.0"), std::string::npos) << log;
+    EXPECT_NE(LinkLine(log, "operator").find(base + kOp), std::string::npos) << log;
+    EXPECT_NE(LinkLine(log, "viewer").find(base + kViewer), std::string::npos) << log;
+  }
+  {  // Loopback without a token: no links, and the line says how to turn one on.
+    auto srv = testproc::ServeProcess::Start(QUADLAB_BIN, dir.path(), dir / "c.out");
+    ASSERT_GT(srv.port(), 0) << srv.Log();
+    const std::string log = srv.Log();
+    EXPECT_EQ(log.find("?token="), std::string::npos) << log;
+    EXPECT_NE(log.find("no token needed"), std::string::npos) << log;
+  }
 }
 
 }  // namespace
