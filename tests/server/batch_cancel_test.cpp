@@ -53,6 +53,23 @@ double SecondsUntilASlotIsFree(int port, double limit) {
   return 1e9;
 }
 
+/// POSTs `body` to `target`, shuts the sending side (a FIN: the whole request is sent) and reads
+/// the chunked answer to its end (`raw` keeps the bytes); status -1 if none came.
+RawResponse HalfClosedExchange(int port, const std::string& target, const std::string& body,
+                               std::string& raw) {
+  const int fd = Connect(port);
+  if (fd < 0 || !SendAll(fd, Post(port, target, body))) {
+    if (fd >= 0) ::close(fd);
+    return {};
+  }
+  ::shutdown(fd, SHUT_WR);
+  raw = testnet::ReadUntil(fd, 120000, [](const std::string& b) {
+    return b.size() >= 5 && b.compare(b.size() - 5, 5, "0\r\n\r\n") == 0;
+  });
+  ::close(fd);
+  return testnet::ParseResponse(raw);
+}
+
 class BatchCancel : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -92,16 +109,9 @@ TEST_F(BatchCancel, ADisconnectedSweepFreesItsSlotAtOnce) {
 // Item 6 with item 4: a client that sent its whole request and shut its sending side (FIN)
 // still wants the answer: the run is not cancelled on EOF, the padded answer is valid JSON.
 TEST_F(BatchCancel, AHalfClosedClientGetsItsWholePaddedAnswer) {
-  const int fd = Connect(Port());
-  ASSERT_GE(fd, 0);
   const std::string body = R"({"duration":10,"sweep":{"seeds":240}})";  // >> 1 s of work
-  ASSERT_TRUE(SendAll(fd, Post(Port(), "/api/simulate", body)));
-  ::shutdown(fd, SHUT_WR);
-  const std::string raw = testnet::ReadUntil(fd, 120000, [](const std::string& b) {
-    return b.size() >= 5 && b.compare(b.size() - 5, 5, "0\r\n\r\n") == 0;
-  });
-  ::close(fd);
-  RawResponse r = testnet::ParseResponse(raw);
+  std::string raw;
+  RawResponse r = HalfClosedExchange(Port(), "/api/simulate", body, raw);
   ASSERT_EQ(r.status, 200) << raw.substr(0, 300);
   EXPECT_EQ(r.headers["transfer-encoding"], "chunked") << "the run was short: no padding tested";
   ASSERT_FALSE(r.body.empty());
@@ -132,15 +142,8 @@ TEST_F(BatchCancel, ADisconnectedCsvRunFreesItsSlotAtOnce) {
 TEST_F(BatchCancel, AHalfClosedClientGetsTheWholeCsvAnswer) {
   const std::string body =  // 1.2e6 steps, twice: >> the 200 ms before the answer is committed
       R"({"duration":30,"dt":0.0001,"sample_period":0.05,"controllers":["pid-adrc","smc","ladrc","pid"]})";
-  const int fd = Connect(Port());
-  ASSERT_GE(fd, 0);
-  ASSERT_TRUE(SendAll(fd, Post(Port(), "/api/simulate?format=csv", body)));
-  ::shutdown(fd, SHUT_WR);
-  const std::string raw = testnet::ReadUntil(fd, 120000, [](const std::string& b) {
-    return b.size() >= 5 && b.compare(b.size() - 5, 5, "0\r\n\r\n") == 0;
-  });
-  ::close(fd);
-  RawResponse r = testnet::ParseResponse(raw);
+  std::string raw;
+  RawResponse r = HalfClosedExchange(Port(), "/api/simulate?format=csv", body, raw);
   ASSERT_EQ(r.status, 200) << raw.substr(0, 300);
   EXPECT_EQ(r.headers["transfer-encoding"], "chunked") << "the run was short: nothing trickled";
   EXPECT_EQ(r.headers["content-type"].rfind("text/csv", 0), 0u) << r.headers["content-type"];
