@@ -63,12 +63,11 @@ endif()
 # server/wire/openapi*.cpp (openapi.cpp and its schemas, openapi_schemas*.cpp by topic) are one
 # large nlohmann::json literal and no logic, built when the document is asked for: GCC 12 spent
 # 94 s on it at -O3, over 15 min instrumented at -O2 and 70 s instrumented at -O0 (2 cores,
-# measured, when it was one file). -O0 and no sanitizer keep them seconds; they stay out of the
-# unity batches, whose other sources keep the build's optimisation and checks. A new file of the
-# document must match the glob (and so stays out of the fuzzer too, tests/CMakeLists.txt).
+# measured, when it was one file). -O0 and no sanitizer keep them seconds. They are a target of
+# their own (quadlab_openapi, below), one translation unit in a unity build: as six they cost
+# 13-21 s each, mostly the same headers parsed again. A new file of the document must match the
+# glob (and so stays out of the fuzzer too, tests/CMakeLists.txt).
 file(GLOB QUADLAB_OPENAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/wire/openapi*.cpp)
-set_source_files_properties(${QUADLAB_OPENAPI_SOURCES} PROPERTIES COMPILE_OPTIONS "-O0;-fno-sanitize=all"
-                                                               SKIP_UNITY_BUILD_INCLUSION ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
@@ -111,7 +110,16 @@ foreach(dir ${QUADLAB_SERVER_DIRS})
   list(APPEND QUADLAB_SERVER_SOURCES ${_sources})
   list(APPEND QUADLAB_SERVER_INCLUDES ${CMAKE_SOURCE_DIR}/server/${dir})
 endforeach()
-add_library(quadlab_server STATIC ${QUADLAB_SERVER_SOURCES})
+list(REMOVE_ITEM QUADLAB_SERVER_SOURCES ${QUADLAB_OPENAPI_SOURCES})
+add_library(quadlab_openapi OBJECT ${QUADLAB_OPENAPI_SOURCES})
+set_target_properties(quadlab_openapi PROPERTIES UNITY_BUILD_BATCH_SIZE 0)  # all in one
+target_compile_options(quadlab_openapi PRIVATE -O0 -fno-sanitize=all)
+target_include_directories(quadlab_openapi PRIVATE ${QUADLAB_SERVER_INCLUDES})
+target_compile_definitions(quadlab_openapi PRIVATE QUADLAB_VERSION="${PROJECT_VERSION}"
+                                                   QUADLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(quadlab_openapi PRIVATE quadlab_core nlohmann_json::nlohmann_json
+                                              httplib::httplib SQLite::SQLite3)
+add_library(quadlab_server STATIC ${QUADLAB_SERVER_SOURCES} $<TARGET_OBJECTS:quadlab_openapi>)
 target_include_directories(quadlab_server PUBLIC ${QUADLAB_SERVER_INCLUDES})
 target_compile_definitions(quadlab_server PUBLIC QUADLAB_VERSION="${PROJECT_VERSION}"
                                                  QUADLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
