@@ -44,9 +44,10 @@ else
   # after them, one at a time: two at once starved Faults.ClientThatStopsReading...'s heavy
   # session under TSan (21 frames in 4 s).
   TIMED='^(Faults|ServerLimits|SlowClients|BatchShutdown|BatchCancel|StoreStressTest|StoreCrashTest)[.]|^ServerTest[.](FramesAt60Hz|ConcurrentStreams)|^ValuesTest[.]TimeScale|^HistoryTest[.]Autosaves'
-  sanitized_ctest() {  # build dir, label regex, per-test timeout
+  sanitized_ctest() {  # build dir, label regex, per-test timeout[, tests to leave out]
     local rc=0
-    ctest --test-dir "$1" -L "$2" -E "$TIMED" -j2 --output-on-failure --timeout "$3" || rc=1
+    local skip="$TIMED${4:+|$4}"
+    ctest --test-dir "$1" -L "$2" -E "$skip" -j2 --output-on-failure --timeout "$3" || rc=1
     ctest --test-dir "$1" -L "$2" -R "$TIMED" --output-on-failure --timeout "$3" || rc=1
     return $rc
   }
@@ -66,12 +67,15 @@ else
     scripts/mutants.sh --in-place build-asan --ci --binary core_tests --budget 100 \
       --rotate "$(git rev-parse HEAD 2>/dev/null || date +%F)" --leave-build-stale || status=1
 
+  # The golden tests compare bytes of single-threaded runs (64 s under TSan, the longest test);
+  # they run under ASan above, and the threads they touch (the sweep runner) have tests of their
+  # own here.
   echo "== ThreadSanitizer: server tests"
   cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$SAN_OPT" \
         "-DCMAKE_C_FLAGS_RELWITHDEBINFO=$SAN_OPT" -DQUADLAB_TSAN=ON -DQUADLAB_BENCH=OFF >/dev/null
   cmake --build build-tsan -j2 --target server_tests
   TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$ROOT/tests/tsan.supp" \
-    sanitized_ctest build-tsan '^server$' 900 || status=1
+    sanitized_ctest build-tsan '^server$' 900 '^GoldenTest[.]' || status=1
 
   echo "== libFuzzer: request decoders, 30 s"
   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \

@@ -140,8 +140,11 @@ TEST_F(BatchCancel, ADisconnectedCsvRunFreesItsSlotAtOnce) {
 // A half-closed client of a CSV run gets the whole answer, byte for byte what an unpadded
 // answer is (the same request through a server that never pads).
 TEST_F(BatchCancel, AHalfClosedClientGetsTheWholeCsvAnswer) {
-  const std::string body =  // 1.2e6 steps, twice: >> the 200 ms before the answer is committed
-      R"({"duration":30,"dt":0.0001,"sample_period":0.05,"controllers":["pid-adrc","smc","ladrc","pid"]})";
+  // 1.2e6 steps, twice (4e5 under the sanitizers, several times slower): >> the 200 ms before
+  // the answer is committed.
+  const std::string body =
+      std::string(R"({"duration":)") + (testnet::kSanitized ? "10" : "30") +
+      R"(,"dt":0.0001,"sample_period":0.05,"controllers":["pid-adrc","smc","ladrc","pid"]})";
   std::string raw;
   RawResponse r = HalfClosedExchange(Port(), "/api/simulate?format=csv", body, raw);
   ASSERT_EQ(r.status, 200) << raw.substr(0, 300);
