@@ -59,8 +59,8 @@ else
 
   # A slice of the CI subset, in place in the ASan build (its objects are there already): the
   # core mutations only (one rebuilds a unity batch of src/ and relinks core_tests, about
-  # 100-120 s; a server one took 200 s), starting at an index picked by the commit, none
-  # started after 100 s: one or two per run, the next commits start elsewhere.
+  # 50-150 s; a server one took 200 s), starting at an index picked by the commit, none started
+  # that would end after 100 s: one per run as measured, the next commits start elsewhere.
   echo "== mutation check: a slice of the CI subset (100 s budget)"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
     scripts/mutants.sh --in-place build-asan --ci --binary core_tests --budget 100 \
