@@ -23,11 +23,12 @@ if [[ "${QUADLAB_TEST_FAST:-0}" == 1 ]]; then
 else
   # The Release build runs the browser tests (and builds the benchmarks); the unit and server
   # tests are built and run under the sanitizers below, not twice (docs/testing.md). The browser
-  # tests run one at a time: two at a time took 318 s against 330 s (Chromium computes).
+  # tests run two at a time: 318 s against 330 s one at a time (Chromium computes, so little is
+  # saved); this is the form the last fresh-clone run verified.
   echo "== Release: browser tests"
   cmake -S . -B build -DQUADLAB_UNIT_TESTS=OFF >/dev/null
   cmake --build build -j2
-  ctest --test-dir build -L '^browser$' --output-on-failure --timeout 600 || status=1
+  ctest --test-dir build -L '^browser$' -j2 --output-on-failure --timeout 600 || status=1
   # Every mutation of scripts/mutants.py must still apply (seconds, no build). A slice of the
   # CI subset is run after the ASan tests, within a time budget (below); run the whole subset
   # (scripts/mutants.sh --ci), or the whole list, before landing a change to guarded code.
